@@ -1,0 +1,46 @@
+cmake_minimum_required(VERSION 3.25)
+project(aacher VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(AACHER_NATIVE "Optimise for this machine's CPU (-march=native); OFF gives portable binaries" ON)
+option(AACHER_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+option(AACHER_BUILD_TESTS "Build the tests" ON)
+option(AACHER_BUILD_BENCHMARKS "Build the benchmarks" ON)
+
+add_compile_options(-Wall -Wextra)
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+set(CMAKE_C_FLAGS_RELEASE "-O3 -DNDEBUG")
+if(AACHER_NATIVE)
+  add_compile_options(-march=native)
+endif()
+if(AACHER_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# Every plugin the project builds lands here; the host scans this folder.
+set(AACHER_PLUGIN_DIR ${CMAKE_BINARY_DIR}/plugins)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${AACHER_PLUGIN_DIR})
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+find_package(Threads REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+
+add_subdirectory(sdk)
+add_subdirectory(robots)
+add_subdirectory(agents)
+add_subdirectory(environments)
+add_subdirectory(framework)
+add_subdirectory(plugins ${CMAKE_BINARY_DIR}/plugin-projects)  # keep <build>/plugins for the .so files alone
+if(AACHER_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,1 @@
+# Agent plugins and the learning core (owner: agents helper). Placeholder.

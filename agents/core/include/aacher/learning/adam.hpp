@@ -1,0 +1,34 @@
+// Adam over a flat parameter array (the form baselines' MpiAdam uses: bias correction folded into the step
+// size, epsilon added to sqrt(v)), and Polyak averaging of target parameters.
+#ifndef AACHER_LEARNING_ADAM_HPP
+#define AACHER_LEARNING_ADAM_HPP
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace aacher::learning {
+
+class ThreadPool;
+
+struct Adam {
+  float lr = 1e-3f;
+  float beta1 = 0.9f;
+  float beta2 = 0.999f;
+  float eps = 1e-8f;
+  std::vector<float> m, v;  // first and second moments, one per parameter
+  uint64_t step = 0;        // steps taken
+
+  void resize(size_t n) { m.assign(n, 0.0f), v.assign(n, 0.0f), step = 0; }
+  // step += 1; a = lr * sqrt(1 - beta2^step) / (1 - beta1^step);
+  // m = beta1 m + (1 - beta1) g; v = beta2 v + (1 - beta2) g^2; params -= a * m / (sqrt(v) + eps).
+  // Element-wise, so splitting it over the pool's threads gives the same bits.
+  void update(float *params, const float *grad, ThreadPool *pool);
+};
+
+// target = polyak * target + (1 - polyak) * main, for n parameters.
+void polyak_update(float *target, const float *main, size_t n, float polyak, ThreadPool *pool);
+
+}  // namespace aacher::learning
+
+#endif

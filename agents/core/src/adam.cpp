@@ -1,0 +1,47 @@
+#include "aacher/learning/adam.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "aacher/learning/thread_pool.hpp"
+
+namespace aacher::learning {
+
+namespace {
+// Splits [0, n) into chunks of a fixed size (independent of the thread count) and runs f(begin, end) on each.
+template <class F>
+void for_chunks(size_t n, ThreadPool *pool, F &&f) {
+  constexpr size_t kChunk = 1 << 15;
+  const size_t chunks = (n + kChunk - 1) / kChunk;
+  auto task = [&](size_t c) { f(c * kChunk, std::min(n, (c + 1) * kChunk)); };
+  if (pool)
+    pool->run(chunks, task);
+  else
+    for (size_t c = 0; c < chunks; ++c) task(c);
+}
+}  // namespace
+
+void Adam::update(float *params, const float *grad, ThreadPool *pool) {
+  ++step;
+  const double t = double(step);
+  const float a = float(double(lr) * std::sqrt(1.0 - std::pow(double(beta2), t)) / (1.0 - std::pow(double(beta1), t)));
+  const float b1 = beta1, b2 = beta2, e = eps;
+  float *mp = m.data(), *vp = v.data();
+  for_chunks(m.size(), pool, [&](size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i) {
+      const float gi = grad[i];
+      mp[i] = b1 * mp[i] + (1.0f - b1) * gi;
+      vp[i] = b2 * vp[i] + (1.0f - b2) * gi * gi;
+      params[i] -= a * mp[i] / (std::sqrt(vp[i]) + e);
+    }
+  });
+}
+
+void polyak_update(float *target, const float *main, size_t n, float polyak, ThreadPool *pool) {
+  const float keep = polyak, take = 1.0f - polyak;
+  for_chunks(n, pool, [&](size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i) target[i] = keep * target[i] + take * main[i];
+  });
+}
+
+}  // namespace aacher::learning

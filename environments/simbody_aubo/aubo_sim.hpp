@@ -1,0 +1,91 @@
+// The AUBO-i5 arm simulated in Simbody: the multibody system built from the robot model, the joint servos and
+// the capsule collision model. No plugin code here, so tests can drive the physics directly.
+#pragma once
+
+#include <array>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "aacher/robots/model.hpp"
+
+namespace aacher::aubo {
+
+// The four driven joints, in this order; wrist2_joint and wrist3_joint are held (welded) at 0.
+inline constexpr int kDriven = 4;
+using Joints = std::array<double, kDriven>;
+extern const char *const kDrivenJoints[kDriven];
+
+struct SimOptions {
+  std::string urdf;                   // path of aubo_i5.urdf
+  double period = 0.05;               // control period, s: one env step
+  std::string integrator = "rk_merson";  // "rk_merson" (error-controlled) or "semi_explicit_euler" (fixed step)
+  double accuracy = 1e-4;             // rk_merson: relative accuracy
+  double fixed_step = 0.001;          // semi_explicit_euler: step, s
+  bool servo = true;                  // false: no joint torques at all, the arm moves under gravity alone
+  double omega_p = 15;                // position loop bandwidth, 1/s
+  double omega_v = 60;                // velocity loop bandwidth, 1/s
+};
+
+// A collision capsule: a segment p0-p1 (in its link's frame) swept by radius r.
+struct Capsule {
+  int link = -1;   // index into RobotModel::links
+  int group = -1;  // links welded together share a group; group 0 is the ground (base)
+  Eigen::Vector3d p0, p1;
+  double radius = 0;
+};
+
+// One capsule covering a geometry (mesh: principal axis of its vertices; cylinder/box/sphere: its extents),
+// expressed in the link frame.
+Capsule fit_capsule(const robots::Geometry &geometry);
+
+// Closest distance between segments [p0, p1] and [q0, q1].
+double segment_distance(const Eigen::Vector3d &p0, const Eigen::Vector3d &p1, const Eigen::Vector3d &q0,
+                        const Eigen::Vector3d &q1);
+
+class AuboSim {
+ public:
+  explicit AuboSim(const SimOptions &options);  // throws robots::LoadError / std::runtime_error
+  ~AuboSim();
+  AuboSim(const AuboSim &) = delete;
+  AuboSim &operator=(const AuboSim &) = delete;
+
+  // Puts the arm at rest at q (time 0) with the servo targets at q; restarts the integrator.
+  void set_state(const Joints &q);
+  // The servo target for the next period: the target moves linearly from the last one to this over the
+  // period (velocity feed-forward), as a robot controller interpolates servo set-points.
+  void command(const Joints &target);
+  // Integrates one control period.
+  void advance();
+
+  Joints q() const;
+  Joints qdot() const;
+  Joints target() const;
+  double time() const;
+  // The joint torques acting now, by inverse dynamics of the simulated motion (M udot + c - g), so a test sees
+  // what the arm actually got rather than what the servo meant to give.
+  Joints applied_torques() const;
+  // "" when no capsule pair that may touch does, else "A with B" (link names, or "floor").
+  std::string collision() const;
+  // The same test for a configuration without touching the simulation state.
+  std::string collision_at(const Joints &q) const;
+  // World pose of a link (by name) in the current state.
+  Eigen::Isometry3d link_pose(const std::string &link) const;
+
+  const robots::RobotModel &model() const;
+  const std::vector<Capsule> &capsules() const;
+  Joints effort_limits() const;
+  Joints velocity_limits() const;
+  Joints lower_limits() const;
+  Joints upper_limits() const;
+  // Internal integrator steps taken since set_state (for the README's measurements).
+  long long integrator_steps() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace aacher::aubo

@@ -1,0 +1,25 @@
+# The host: plugin discovery/loading, config resolution, the conformance checker, the experiment loop, and the
+# `aacher` CLI. It knows plugins only through sdk/ headers and dlopen: it links no agent and no env.
+find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(fmt REQUIRED)
+
+# Every host source but main.cpp; CONFIGURE_DEPENDS so files added later (the loop's) join without a rerun.
+file(GLOB AACHER_HOST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+list(REMOVE_ITEM AACHER_HOST_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/main.cpp)
+
+add_library(aacher_host STATIC ${AACHER_HOST_SOURCES})
+target_include_directories(aacher_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(aacher_host PUBLIC aacher_sdk yaml-cpp nlohmann_json::nlohmann_json CLI11::CLI11
+                      spdlog::spdlog fmt::fmt ${CMAKE_DL_LIBS} Threads::Threads)
+target_compile_definitions(aacher_host PUBLIC
+  AACHER_VERSION="${PROJECT_VERSION}"
+  AACHER_BUILD_PLUGIN_DIR="${AACHER_PLUGIN_DIR}"
+  AACHER_SOURCE_PLUGIN_DIR="${PROJECT_SOURCE_DIR}/plugins"
+  AACHER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_executable(aacher ${CMAKE_CURRENT_SOURCE_DIR}/src/main.cpp)
+target_link_libraries(aacher PRIVATE aacher_host)
+set_target_properties(aacher PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

@@ -1,0 +1,510 @@
+// The experiment loop (DESIGN.md section 3; see experiment.hpp): epochs x cycles of exploring rollouts, replay
+// storage, training batches and a target update, then noise-free test episodes, a progress.csv row and a
+// checkpoint after every epoch.
+//
+// Reproducibility: every env episode is reset with a seed derived from (seed, rank, use, epoch, cycle,
+// instance) and the agent's random streams live in its checkpoint, so a run resumed from epoch E's checkpoint
+// produces the same later rows as the uninterrupted run (timing columns aside, see is_timing_column()).
+#include "experiment.hpp"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <memory>
+#include <stdexcept>
+
+#include "aacher/plugin.hpp"
+#include "checkpoint.hpp"
+#include "log.hpp"
+#include "progress.hpp"
+#include "rollout.hpp"
+
+namespace fs = std::filesystem;
+
+namespace aacher::host {
+
+const std::vector<aacher_param> &train_params() {
+  using namespace aacher::sdk;
+  static const std::vector<aacher_param> params = {
+      param_int("epochs", 25, 1, 1000000, "training epochs (each: the cycles, then the test episodes)"),
+      param_int("cycles", 15, 1, 1000000, "cycles per epoch (each: rollouts, training batches, one target update)"),
+      param_int("episodes_per_cycle", 2, 1, 4096,
+                "episodes collected per cycle, stepped in lock step (baselines' rollout_batch_size); also the "
+                "number of env instances and the size of a test batch"),
+      param_int("batches_per_cycle", 20, 0, 1000000, "training batches (gradient steps) per cycle"),
+      param_int("test_episodes", 10, 0, 1000000,
+                "noise-free test episodes after each epoch, run in batches of episodes_per_cycle"),
+      param_int("rollout_threads", 1, 1, 256, "threads stepping the env instances (results do not depend on it)"),
+      param_int("agent_threads", 1, 1, 256, "worker threads the agent may use"),
+      param_bool("save_replay", true,
+                 "include the replay buffer in checkpoints (without it a resumed run is not identical)"),
+      param_int("checkpoint_every", 1, 0, 1000000,
+                "save a checkpoint every N epochs and after the last (0: never; --resume then restarts)"),
+  };
+  return params;
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+struct TrainConfig {
+  int64_t epochs, cycles, episodes_per_cycle, batches_per_cycle, test_episodes, rollout_threads, agent_threads;
+  bool save_replay;
+  int64_t checkpoint_every;
+};
+
+// A value from the resolved settings, or the schema default when the key is absent (the CLI always fills every
+// key; a caller building ExperimentInputs by hand may not).
+const aacher_value &train_value(const aacher_settings *s, const char *key, aacher_param_type type) {
+  if (s)
+    for (uint32_t k = 0; k < s->count; ++k)
+      if (std::strcmp(s->items[k].key, key) == 0) {
+        if (s->items[k].value.type != type)
+          throw std::runtime_error(std::string("train.") + key + " has the wrong type");
+        return s->items[k].value;
+      }
+  for (const aacher_param &p : train_params())
+    if (std::strcmp(p.key, key) == 0) return p.default_value;
+  throw std::logic_error(std::string("train.") + key + " is not in the schema");
+}
+
+TrainConfig read_train_config(const aacher_settings *s) {
+  auto i = [&](const char *key) { return train_value(s, key, AACHER_PARAM_INT).i; };
+  TrainConfig c{};
+  c.epochs = i("epochs");
+  c.cycles = i("cycles");
+  c.episodes_per_cycle = i("episodes_per_cycle");
+  c.batches_per_cycle = i("batches_per_cycle");
+  c.test_episodes = i("test_episodes");
+  c.rollout_threads = i("rollout_threads");
+  c.agent_threads = i("agent_threads");
+  c.save_replay = train_value(s, "save_replay", AACHER_PARAM_BOOL).b != 0;
+  c.checkpoint_every = i("checkpoint_every");
+  return c;
+}
+
+// The MPI collective, when the host runs as one of several workers (issue 8): seeds then include the rank,
+// metrics are averaged over ranks and only rank 0 writes files.
+struct Workers {
+  const aacher_collective *collective = nullptr;
+  uint32_t rank = 0, size = 1;
+
+  bool writes() const { return rank == 0; }
+  // The mean over all workers of each value (in place). Every worker calls it in the same order.
+  void mean(std::vector<double> &values) const {
+    if (!collective || size <= 1 || values.empty()) return;
+    if (collective->allreduce_sum_f64(collective, values.data(), values.size()) != AACHER_OK)
+      throw std::runtime_error("allreduce over " + std::to_string(size) + " workers failed");
+    for (double &v : values) v /= size;
+  }
+};
+
+Workers workers_of(const aacher_host *host) {
+  Workers w;
+  if (host && host->get_extension)
+    w.collective = static_cast<const aacher_collective *>(host->get_extension(host, AACHER_COLLECTIVE_EXTENSION));
+  if (w.collective) {
+    w.rank = w.collective->rank;
+    w.size = std::max<uint32_t>(1, w.collective->size);
+  }
+  return w;
+}
+
+// The env instances, the reward function and the agent, destroyed agent first (it holds the reward), then the
+// reward, then the envs.
+struct Session {
+  std::unique_ptr<EnvBatch> envs;
+  aacher_goal_reward *reward = nullptr;
+  aacher_agent *agent = nullptr;
+  ~Session() {
+    if (agent) agent->destroy(agent);
+    if (reward) reward->destroy(reward);
+  }
+};
+
+std::string agent_error(const aacher_agent &a, const char *call) {
+  const char *e = a.last_error ? a.last_error(&a) : nullptr;
+  return std::string("agent ") + call + "() failed: " + (e && *e ? e : "(no message)");
+}
+
+void start_session(const ExperimentInputs &in, const TrainConfig &cfg, const Workers &w, Session &s) {
+  if (!in.make_env || !in.make_agent) throw std::runtime_error("no env or agent maker given");
+  std::vector<aacher_env *> envs;
+  for (int64_t i = 0; i < cfg.episodes_per_cycle; ++i) {
+    std::string error;
+    aacher_env *e = in.make_env(error);
+    if (!e) {
+      for (aacher_env *made : envs) made->destroy(made);
+      throw std::runtime_error("cannot create env '" + in.env_id + "' (instance " + std::to_string(i) +
+                               "): " + (error.empty() ? "(no message)" : error));
+    }
+    envs.push_back(e);
+  }
+  s.envs = std::make_unique<EnvBatch>(std::move(envs), in.env_id, static_cast<unsigned>(cfg.rollout_threads));
+  const GoalLayout &L = s.envs->layout();
+
+  aacher_env &env0 = s.envs->env(0);
+  const auto *goal = static_cast<const aacher_goal_env *>(env0.get_extension(&env0, AACHER_GOAL_ENV_EXTENSION));
+  s.reward = goal->create_reward ? goal->create_reward(&env0) : nullptr;
+  if (!s.reward)
+    throw std::runtime_error("env '" + in.env_id + "': create_reward() failed: " + env0.last_error(&env0));
+  if (s.reward->goal_dim != L.goal_dim)
+    throw std::runtime_error("env '" + in.env_id + "': the reward function's goal_dim " +
+                             std::to_string(s.reward->goal_dim) + " differs from the goal size " +
+                             std::to_string(L.goal_dim));
+
+  std::string error;
+  s.agent = in.make_agent(error);
+  if (!s.agent)
+    throw std::runtime_error("cannot create agent '" + in.agent_id + "': " + (error.empty() ? "(no message)" : error));
+  aacher_agent_setup setup{};
+  setup.obs_dim = L.obs_dim;
+  setup.goal_dim = L.goal_dim;
+  setup.action_dim = L.action_dim;
+  setup.action_low = L.action_low.data();
+  setup.action_high = L.action_high.data();
+  setup.max_episode_steps = L.max_episode_steps;
+  setup.reward = s.reward;
+  setup.env_id = in.env_id.c_str();
+  setup.seed = derive_seed(in.seed, w.rank, SeedUse::agent, 0, 0, 0);
+  setup.threads = static_cast<uint32_t>(cfg.agent_threads);
+  if (s.agent->setup(s.agent, &setup) != AACHER_OK) throw std::runtime_error(agent_error(*s.agent, "setup"));
+}
+
+struct TestResult {
+  double success_rate = NAN;  // mean over all test episodes of the last step's success
+  double mean_q = NAN;        // mean over all test steps of act()'s q at the mean action
+  double reward = NAN;        // mean over the episodes of the last test batch of the summed step rewards
+  int64_t episodes = 0, steps = 0;
+};
+
+// `count` noise-free episodes in batches of the env instances; seed_of(j) seeds episode j.
+template <class SeedOf>
+TestResult run_tests(Session &s, int64_t count, SeedOf seed_of, TerminalProgress &progress,
+                     const std::string &label, double &rollout_s) {
+  TestResult r;
+  const int64_t batch = s.envs->size();
+  const int64_t batches = (count + batch - 1) / batch;
+  double success = 0, q = 0;
+  std::vector<Episode> eps;
+  for (int64_t b = 0; b < batches; ++b) {
+    progress.show(label + " test batch " + std::to_string(b + 1) + "/" + std::to_string(batches));
+    std::vector<uint64_t> seeds;
+    for (int64_t j = b * batch; j < std::min(count, (b + 1) * batch); ++j) seeds.push_back(seed_of(j));
+    const auto t0 = Clock::now();
+    s.envs->run(*s.agent, seeds, false, true, eps);
+    rollout_s += seconds_since(t0);
+    double reward = 0;
+    for (const Episode &e : eps) {
+      success += e.success ? 1 : 0;
+      q += e.q_sum;
+      reward += e.reward_sum;
+      r.steps += e.steps;
+    }
+    r.episodes += static_cast<int64_t>(eps.size());
+    r.reward = reward / static_cast<double>(eps.size());
+  }
+  if (r.episodes > 0) r.success_rate = success / static_cast<double>(r.episodes);
+  if (r.steps > 0) r.mean_q = q / static_cast<double>(r.steps);
+  return r;
+}
+
+std::string fixed(double v, int digits) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+  return buf;
+}
+
+// The run's checks against a checkpoint's host state: each mismatch is named.
+void check_state_matches(const HostState &st, const ExperimentInputs &in, const TrainConfig &cfg, const GoalLayout &L,
+                         const Workers &w, const std::string &where) {
+  auto refuse = [&](const std::string &what) {
+    throw std::runtime_error("cannot resume from " + where + ": " + what);
+  };
+  if (st.env_id != in.env_id) refuse("it was written for env '" + st.env_id + "', this config uses '" + in.env_id + "'");
+  if (st.agent_id != in.agent_id)
+    refuse("it was written by agent '" + st.agent_id + "', this config uses '" + in.agent_id + "'");
+  if (st.obs_dim != L.obs_dim || st.goal_dim != L.goal_dim || st.action_dim != L.action_dim ||
+      st.max_episode_steps != L.max_episode_steps)
+    refuse("the env spec differs (obs/goal/action/T " + std::to_string(st.obs_dim) + "/" +
+           std::to_string(st.goal_dim) + "/" + std::to_string(st.action_dim) + "/" +
+           std::to_string(st.max_episode_steps) + " there, " + std::to_string(L.obs_dim) + "/" +
+           std::to_string(L.goal_dim) + "/" + std::to_string(L.action_dim) + "/" +
+           std::to_string(L.max_episode_steps) + " now)");
+  if (st.seed != in.seed) refuse("it used seed " + std::to_string(st.seed) + ", this config " + std::to_string(in.seed));
+  if (st.workers != w.size)
+    refuse("it ran on " + std::to_string(st.workers) + " workers, this run has " + std::to_string(w.size));
+  if (st.episodes_per_cycle != cfg.episodes_per_cycle || st.cycles != cfg.cycles)
+    refuse("train.episodes_per_cycle/cycles differ (" + std::to_string(st.episodes_per_cycle) + "/" +
+           std::to_string(st.cycles) + " there)");
+  if (st.config_hash != config_fingerprint(in.resolved_yaml))
+    refuse("the config differs from the one the run was started with (compare with its config.yaml)");
+}
+
+int train(const ExperimentInputs &in, bool resume) {
+  const TrainConfig cfg = read_train_config(in.train);
+  const Workers w = workers_of(in.host);
+  if (in.run_dir.empty()) throw std::runtime_error("no run_dir given");
+  const std::string run_dir = in.run_dir;
+  const std::string csv_path = (fs::path(run_dir) / "progress.csv").string();
+
+  if (resume && !fs::is_directory(run_dir))
+    throw std::runtime_error("--resume: run folder '" + run_dir + "' does not exist");
+  if (w.writes()) {
+    fs::create_directories(fs::path(run_dir) / "checkpoints");
+    add_log_file((fs::path(run_dir) / "log.txt").string());
+  }
+  std::string latest = resume ? read_latest(run_dir) : "";
+  if (resume && latest.empty())
+    log_warn("--resume: '" + run_dir + "' has no complete checkpoint; starting from epoch 0");
+
+  Session s;
+  start_session(in, cfg, w, s);
+  const GoalLayout &L = s.envs->layout();
+
+  ProgressCsv csv;
+  int64_t start_epoch = 0, train_episodes = 0, train_batches = 0;
+  double total_before = 0;  // time/total_s at the checkpoint we continue from
+  if (!latest.empty()) {
+    const std::string where = (fs::path(checkpoints_dir(run_dir)) / latest).string();
+    const HostState st = load_checkpoint(run_dir, latest);
+    check_state_matches(st, in, cfg, L, w, where);
+    const std::string agent_path = (fs::path(checkpoints_dir(run_dir)) / st.agent_file).string();
+    if (s.agent->load(s.agent, agent_path.c_str()) != AACHER_OK)
+      throw std::runtime_error("cannot resume from '" + agent_path + "': " + agent_error(*s.agent, "load"));
+    start_epoch = st.epoch + 1;
+    train_episodes = st.train_episodes;
+    train_batches = st.train_batches;
+    total_before = st.total_time_s;
+    if (w.writes()) csv.resume(csv_path, static_cast<size_t>(start_epoch));
+    log_info("resuming '" + run_dir + "' after epoch " + std::to_string(st.epoch));
+  } else if (w.writes()) {
+    if (!resume && !read_latest(run_dir).empty()) log_warn("replacing the earlier run in '" + run_dir + "'");
+    clear_checkpoints(run_dir);
+    write_file_atomic((fs::path(run_dir) / "config.yaml").string(), in.resolved_yaml);
+    csv.create(csv_path);
+  }
+  log_info("train: env '" + in.env_id + "' (obs " + std::to_string(L.obs_dim) + ", goal " +
+           std::to_string(L.goal_dim) + ", action " + std::to_string(L.action_dim) + ", T " +
+           std::to_string(L.max_episode_steps) + "), agent '" + in.agent_id + "', " + std::to_string(cfg.epochs) +
+           " epochs x " + std::to_string(cfg.cycles) + " cycles x " + std::to_string(cfg.episodes_per_cycle) +
+           " episodes, " + std::to_string(cfg.batches_per_cycle) + " batches per cycle, run folder '" + run_dir +
+           "'");
+  if (start_epoch >= cfg.epochs) {
+    log_info("the run is already complete (" + std::to_string(start_epoch) + " epochs)");
+    return 0;
+  }
+
+  TerminalProgress progress;
+  const auto run_t0 = Clock::now();
+  std::vector<Episode> eps;
+  std::vector<aacher_episode> views;
+  bool warned_columns = false;
+  for (int64_t epoch = start_epoch; epoch < cfg.epochs; ++epoch) {
+    const auto epoch_t0 = Clock::now();
+    const std::string label = "epoch " + std::to_string(epoch + 1) + "/" + std::to_string(cfg.epochs);
+    double rollout_s = 0, train_s = 0;
+    int64_t env_steps = 0, batches = 0;
+    double train_success = 0;
+    int64_t epoch_episodes = 0;
+
+    for (int64_t cycle = 0; cycle < cfg.cycles; ++cycle) {
+      progress.show(label + " cycle " + std::to_string(cycle + 1) + "/" + std::to_string(cfg.cycles));
+      std::vector<uint64_t> seeds;
+      for (int64_t i = 0; i < cfg.episodes_per_cycle; ++i)
+        seeds.push_back(derive_seed(in.seed, w.rank, SeedUse::train_episode, uint64_t(epoch), uint64_t(cycle),
+                                    uint64_t(i)));
+      auto t0 = Clock::now();
+      s.envs->run(*s.agent, seeds, true, false, eps);
+      rollout_s += seconds_since(t0);
+      views.clear();
+      for (const Episode &e : eps) {
+        views.push_back(e.view());
+        train_success += e.success ? 1 : 0;
+        env_steps += e.steps;
+      }
+      epoch_episodes += static_cast<int64_t>(eps.size());
+      if (s.agent->store_episodes(s.agent, static_cast<uint32_t>(views.size()), views.data()) != AACHER_OK)
+        throw std::runtime_error(agent_error(*s.agent, "store_episodes"));
+      t0 = Clock::now();
+      if (cfg.batches_per_cycle > 0 &&
+          s.agent->train(s.agent, static_cast<uint32_t>(cfg.batches_per_cycle)) != AACHER_OK)
+        throw std::runtime_error(agent_error(*s.agent, "train"));
+      train_s += seconds_since(t0);
+      batches += cfg.batches_per_cycle;
+      if (s.agent->update_targets(s.agent) != AACHER_OK) throw std::runtime_error(agent_error(*s.agent, "update_targets"));
+    }
+    train_episodes += epoch_episodes;
+    train_batches += batches;
+
+    const TestResult test = run_tests(
+        s, cfg.test_episodes,
+        [&](int64_t j) {
+          return derive_seed(in.seed, w.rank, SeedUse::test_episode, uint64_t(epoch), 0, uint64_t(j));
+        },
+        progress, label, rollout_s);
+    env_steps += test.steps;
+    progress.clear();
+
+    // Reproducible metrics first (averaged over workers), then the agent's, then the timing columns.
+    std::vector<double> shared = {test.success_rate, test.mean_q, test.reward,
+                                  train_success / static_cast<double>(std::max<int64_t>(1, epoch_episodes))};
+    w.mean(shared);
+    Row row = {{"epoch", double(epoch)},
+               {"test/success_rate", shared[0]},
+               {"test/mean_Q", shared[1]},
+               {"test/reward", shared[2]},
+               {"train/success_rate", shared[3]},
+               {"train/episode", double(train_episodes * w.size)}};
+    const aacher_metric *metrics = nullptr;
+    uint32_t metric_count = 0;
+    if (s.agent->metrics(s.agent, &metrics, &metric_count) != AACHER_OK)
+      throw std::runtime_error(agent_error(*s.agent, "metrics"));
+    for (uint32_t k = 0; k < metric_count; ++k) {
+      const std::string name = metrics[k].name ? metrics[k].name : "";
+      bool taken = name.empty();
+      for (const auto &[n, v] : row) taken = taken || n == name;
+      if (!taken && !is_timing_column(name)) row.push_back({name, metrics[k].value});
+    }
+    const double epoch_s = seconds_since(epoch_t0);
+    const double total_s = total_before + seconds_since(run_t0);
+    row.push_back({"time/epoch_s", epoch_s});
+    row.push_back({"time/total_s", total_s});
+    row.push_back({"train/updates_per_s", train_s > 0 ? double(batches) / train_s : 0.0});
+    row.push_back({"env/steps_per_s", rollout_s > 0 ? double(env_steps) / rollout_s : 0.0});
+
+    if (w.writes()) {
+      const std::vector<std::string> unknown = csv.append(row);
+      if (!unknown.empty() && !warned_columns) {
+        std::string names;
+        for (const auto &n : unknown) names += (names.empty() ? "" : ", ") + n;
+        log_warn("progress.csv: the header is fixed by the first row; not recorded: " + names);
+        warned_columns = true;
+      }
+      std::printf("%s | test/success_rate %s | test/mean_Q %s | test/reward %s | train/success_rate %s | "
+                  "episodes %lld | %.1f s\n",
+                  label.c_str(), fixed(shared[0], 3).c_str(), fixed(shared[1], 3).c_str(), fixed(shared[2], 2).c_str(),
+                  fixed(shared[3], 3).c_str(), static_cast<long long>(train_episodes * w.size), epoch_s);
+      std::fflush(stdout);
+
+      const bool last = epoch + 1 == cfg.epochs;
+      if (cfg.checkpoint_every > 0 && ((epoch + 1) % cfg.checkpoint_every == 0 || last)) {
+        const std::string stem = checkpoint_stem(epoch);
+        const std::string agent_path = (fs::path(checkpoints_dir(run_dir)) / (stem + ".agent")).string();
+        if (s.agent->save(s.agent, agent_path.c_str(), cfg.save_replay ? AACHER_SAVE_REPLAY : 0) != AACHER_OK)
+          throw std::runtime_error(agent_error(*s.agent, "save"));
+        HostState st;
+        st.epoch = epoch;
+        st.seed = in.seed;
+        st.workers = w.size;
+        st.env_id = in.env_id;
+        st.agent_id = in.agent_id;
+        st.obs_dim = L.obs_dim;
+        st.goal_dim = L.goal_dim;
+        st.action_dim = L.action_dim;
+        st.max_episode_steps = L.max_episode_steps;
+        st.episodes_per_cycle = cfg.episodes_per_cycle;
+        st.cycles = cfg.cycles;
+        st.config_hash = config_fingerprint(in.resolved_yaml);
+        st.train_episodes = train_episodes;
+        st.train_batches = train_batches;
+        st.total_time_s = total_s;
+        st.agent_file = stem + ".agent";
+        commit_checkpoint(run_dir, st);
+      }
+    }
+  }
+  log_info("train: done, results in '" + run_dir + "'");
+  return 0;
+}
+
+// A checkpoint argument: a run folder, its checkpoints folder, a .agent file, or any other agent file.
+// Returns the agent file and, when there is one, the host state beside it.
+std::string resolve_checkpoint(const std::string &arg, HostState *state, bool &have_state) {
+  have_state = false;
+  fs::path p(arg);
+  std::error_code ec;
+  if (fs::is_directory(p, ec)) {
+    const fs::path run = fs::exists(p / "latest", ec) ? p.parent_path() : p;
+    const std::string stem = read_latest(run.string());
+    if (stem.empty()) throw std::runtime_error("'" + arg + "' holds no complete checkpoint (no checkpoints/latest)");
+    *state = load_checkpoint(run.string(), stem);
+    have_state = true;
+    return (fs::path(checkpoints_dir(run.string())) / state->agent_file).string();
+  }
+  if (!fs::exists(p, ec)) throw std::runtime_error("checkpoint '" + arg + "' does not exist");
+  if (p.extension() == ".agent" && p.parent_path().filename() == "checkpoints" &&
+      fs::exists(fs::path(p).replace_extension(".state"), ec)) {
+    *state = load_checkpoint(p.parent_path().parent_path().string(), p.stem().string());
+    have_state = true;
+  }
+  return p.string();
+}
+
+int eval(const ExperimentInputs &in, const std::string &checkpoint) {
+  const TrainConfig cfg = read_train_config(in.train);
+  const Workers w = workers_of(in.host);
+  if (cfg.test_episodes <= 0) throw std::runtime_error("train.test_episodes is 0: nothing to evaluate");
+  HostState st;
+  bool have_state = false;
+  const std::string agent_path = resolve_checkpoint(checkpoint, &st, have_state);
+  Session s;
+  start_session(in, cfg, w, s);
+  if (have_state) {
+    if (st.env_id != in.env_id)
+      throw std::runtime_error("checkpoint '" + agent_path + "' was trained on env '" + st.env_id +
+                               "', this config uses '" + in.env_id + "'");
+    if (st.agent_id != in.agent_id)
+      throw std::runtime_error("checkpoint '" + agent_path + "' was written by agent '" + st.agent_id +
+                               "', this config uses '" + in.agent_id + "'");
+  }
+  if (s.agent->load(s.agent, agent_path.c_str()) != AACHER_OK)
+    throw std::runtime_error("cannot load checkpoint '" + agent_path + "': " + agent_error(*s.agent, "load"));
+  log_info("eval: " + std::to_string(cfg.test_episodes) + " episodes of env '" + in.env_id + "' with '" + agent_path +
+           "'");
+  TerminalProgress progress;
+  double rollout_s = 0;
+  const TestResult r = run_tests(
+      s, cfg.test_episodes,
+      [&](int64_t j) { return derive_seed(in.seed, w.rank, SeedUse::eval_episode, 0, 0, uint64_t(j)); }, progress,
+      "eval", rollout_s);
+  progress.clear();
+  std::vector<double> shared = {r.success_rate, r.mean_q, r.reward};
+  w.mean(shared);
+  if (w.writes()) {
+    std::printf("test/episodes %lld\ntest/success_rate %s\ntest/mean_Q %s\ntest/reward %s\n",
+                static_cast<long long>(r.episodes * w.size), format_value(shared[0]).c_str(),
+                format_value(shared[1]).c_str(), format_value(shared[2]).c_str());
+    std::fflush(stdout);
+  }
+  return 0;
+}
+
+}  // namespace
+
+int run_train(const ExperimentInputs &in, bool resume) {
+  try {
+    return train(in, resume);
+  } catch (const std::exception &e) {
+    log_error(std::string("train: ") + e.what());
+    return 1;
+  }
+}
+
+int run_eval(const ExperimentInputs &in, const std::string &checkpoint) {
+  try {
+    return eval(in, checkpoint);
+  } catch (const std::exception &e) {
+    log_error(std::string("eval: ") + e.what());
+    return 1;
+  }
+}
+
+}  // namespace aacher::host

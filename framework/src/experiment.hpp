@@ -1,0 +1,39 @@
+// The experiment loop (DESIGN.md section 3): epochs x cycles of rollouts and training, test episodes after each
+// epoch, progress.csv, checkpoints, resume, eval. The CLI (main.cpp) resolves the config and hands over here.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "aacher/aacher.h"
+
+namespace aacher::host {
+
+// The schema of the config's `train:` section (the host's own descriptor), with the paper's defaults.
+const std::vector<aacher_param> &train_params();
+
+// Creates one env / agent instance from the resolved config, or returns NULL with `error` set.
+using EnvMaker = std::function<aacher_env *(std::string &error)>;
+using AgentMaker = std::function<aacher_agent *(std::string &error)>;
+
+struct ExperimentInputs {
+  std::string run_dir;            // results folder (created if missing)
+  std::string resolved_yaml;      // the fully resolved config, written to run_dir/config.yaml
+  uint64_t seed = 0;              // base seed
+  const aacher_settings *train;   // resolved against train_params()
+  std::string env_id, agent_id;   // descriptor ids, for logs and checks
+  EnvMaker make_env;
+  AgentMaker make_agent;
+  const aacher_host *host = nullptr;  // passed to plugins; also the log sink
+};
+
+// `aacher train`: runs the whole experiment (or continues it when resume is true: run_dir holds an earlier
+// run; continue from its last complete epoch). Returns the process exit code; errors are logged.
+int run_train(const ExperimentInputs &in, bool resume);
+
+// `aacher eval`: loads `checkpoint` into a fresh agent, runs the test episodes, prints the metrics.
+int run_eval(const ExperimentInputs &in, const std::string &checkpoint);
+
+}  // namespace aacher::host

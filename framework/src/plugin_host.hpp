@@ -1,0 +1,95 @@
+// Plugin discovery and loading (DESIGN.md section 2): finds *.so files, dlopens them with
+// RTLD_NOW | RTLD_LOCAL | RTLD_NODELETE, checks the ABI handshake and every descriptor, and indexes the
+// descriptors by id. A library that fails is kept in the list as refused, with the reason; it never stops the
+// others from loading.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "aacher/aacher.h"
+
+namespace aacher::host {
+
+struct Library {
+  std::string path;       // as found (absolute)
+  std::string real_path;  // after symlinks: the deduplication key
+  bool loaded = false;    // false: refused, see reason
+  std::string reason;     // why it was refused
+  aacher_version abi{};   // what the library says it was built against (zero when unknown)
+  void *handle = nullptr;
+  const aacher_entry *entry = nullptr;
+  const aacher_factory *factory = nullptr;
+  std::vector<const aacher_descriptor *> descriptors;  // every descriptor, valid until deinit
+};
+
+// One descriptor and the library that provides it.
+struct DescriptorRef {
+  const aacher_descriptor *desc = nullptr;
+  const Library *library = nullptr;
+};
+
+// "" when `d` is a valid descriptor, else what is wrong with it (e.g. "param 'lr': default 5 is above its
+// maximum 1").
+std::string check_descriptor(const aacher_descriptor &d);
+// "" when the parameter's default satisfies its own type, range and choices, else what is wrong.
+std::string check_param(const aacher_param &p);
+
+// The places scanned, in order: each entry of AACHER_PLUGIN_PATH (colon-separated folders or files), the build's
+// plugin folder, the source tree's top-level plugins/ folder.
+std::vector<std::string> default_search_path();
+// The *.so files of `search` (folders non-recursive, sorted by name within a folder; files as given), without
+// missing entries, deduplicated by real path, in search order.
+std::vector<std::string> find_plugin_files(const std::vector<std::string> &search);
+
+std::string version_string(const aacher_version &v);
+
+// Schema display helpers, shared by `aacher plugins`, the config errors and the resolved YAML.
+const char *param_type_name(aacher_param_type type);  // "bool", "int", "float", "string", "float list"
+std::string format_number(double x);                   // shortest text that reads back as the same double
+std::string format_value(const aacher_value &v);       // a value as YAML flow text (lists as [a, b])
+std::string format_range(const aacher_param &p);       // "[0, 1]", ">= 1", "<= 5" or "" when unbounded
+std::string format_choices(const aacher_param &p);     // "sparse, dense" or ""
+
+class PluginHost {
+ public:
+  PluginHost();
+  ~PluginHost();  // deinit() of every library whose init() succeeded, in reverse load order
+  PluginHost(const PluginHost &) = delete;
+  PluginHost &operator=(const PluginHost &) = delete;
+
+  // Loads every file of find_plugin_files(search). Refusals are logged as warnings.
+  void load_all(const std::vector<std::string> &search);
+  // Loads one file (or returns the already loaded one with the same real path). Never throws: check loaded.
+  const Library &load_file(const std::string &path);
+
+  // The first loaded descriptor with this id (search order wins), or nullptr. kind NULL means any kind.
+  const DescriptorRef *find(std::string_view id, const char *kind = nullptr) const;
+  // The descriptor `id` inside one library, or nullptr.
+  static const aacher_descriptor *find_in(const Library &lib, std::string_view id);
+  // Ids of every indexed descriptor of `kind` (NULL: all), in search order.
+  std::vector<std::string> ids(const char *kind = nullptr) const;
+  // When `desc` lost to an earlier library with the same id: that library's path; else "".
+  std::string shadowed_by(const Library &lib, const aacher_descriptor *desc) const;
+
+  // Creates an instance of `desc` through its library's factory. NULL on failure, with `error` set to the
+  // plugin's message.
+  void *create(const Library &lib, const aacher_descriptor *desc, const aacher_settings *settings,
+               std::string &error) const;
+
+  const std::vector<std::unique_ptr<Library>> &libraries() const { return libraries_; }
+  const aacher_host *host() const { return &host_; }
+
+ private:
+  Library &add(const std::string &path);
+  void open(Library &lib);
+  void index(const Library &lib);
+
+  aacher_host host_{};
+  std::vector<std::unique_ptr<Library>> libraries_;
+  std::vector<DescriptorRef> index_;  // first of each id, in search order
+};
+
+}  // namespace aacher::host

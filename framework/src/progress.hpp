@@ -1,0 +1,64 @@
+// progress.csv (one row per epoch, baselines' column names, header fixed by the first row) and the terminal
+// progress line.
+#pragma once
+
+#include <cstdio>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace aacher::host {
+
+// Columns that hold wall-clock measurements ("time/..." and rates "..._per_s"): they differ between two runs
+// of the same experiment; every other column is reproducible bit for bit.
+bool is_timing_column(const std::string &name);
+
+// The shortest text that reads back to exactly `v` ("nan", "inf", "-inf" for those).
+std::string format_value(double v);
+
+struct CsvTable {
+  std::vector<std::string> header;
+  std::vector<std::vector<std::string>> rows;  // complete lines only: a cut-off last line is left out
+};
+// Throws std::runtime_error naming the file.
+CsvTable read_csv(const std::string &path);
+
+using Row = std::vector<std::pair<std::string, double>>;
+
+class ProgressCsv {
+ public:
+  ProgressCsv() = default;
+  ~ProgressCsv();
+  ProgressCsv(const ProgressCsv &) = delete;
+  ProgressCsv &operator=(const ProgressCsv &) = delete;
+
+  // A new, empty file (an old one is replaced); the header is written with the first row.
+  void create(const std::string &path);
+  // Continues an existing file: keeps its header and its first `rows` rows (rewritten atomically without
+  // anything after them). Throws when the file has fewer rows or no header.
+  void resume(const std::string &path, size_t rows);
+  // Appends one row and flushes. The first row fixes the columns (in its order). Later rows fill the known
+  // columns (a missing one is left empty) and return the names of values that have no column.
+  std::vector<std::string> append(const Row &row);
+  const std::vector<std::string> &columns() const { return columns_; }
+
+ private:
+  void open_append();
+  std::string path_;
+  std::FILE *file_ = nullptr;
+  std::vector<std::string> columns_;
+};
+
+// A one-line status on stderr, redrawn with '\r', shown only when stderr is a terminal.
+class TerminalProgress {
+ public:
+  TerminalProgress();
+  void show(const std::string &text);
+  void clear();  // erases the line (call before printing anything else)
+
+ private:
+  bool enabled_ = false;
+  bool shown_ = false;
+};
+
+}  // namespace aacher::host

@@ -1,0 +1,120 @@
+// Rollouts: N env instances run one episode each, in lock step. Per step the host asks the agent for the actions
+// of every live instance in one batched act() call, then steps the instances on a small thread pool. Each
+// instance only touches its own buffers and is reset with its own seed, so the results do not depend on the
+// number of threads or on which thread steps which instance.
+#pragma once
+
+#include <condition_variable>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "aacher/aacher.h"
+
+namespace aacher::host {
+
+// What a seed is for; part of every derived seed so the streams never overlap.
+enum class SeedUse : uint64_t { train_episode = 1, test_episode = 2, eval_episode = 3, agent = 4 };
+
+// A seed derived from the base seed and a coordinate (worker rank, use, epoch, cycle, instance) by splitmix64
+// mixing: the same coordinate always gives the same seed, neighbours give unrelated ones. Never returns
+// AACHER_SEED_NONE.
+uint64_t derive_seed(uint64_t base, uint32_t rank, SeedUse use, uint64_t epoch, uint64_t cycle, uint64_t instance);
+
+// A fixed set of worker threads; parallel_for(n, fn) runs fn(0..n-1) on them and the calling thread and returns
+// when all are done. threads == 1 runs everything on the caller. Not reentrant: one parallel_for at a time.
+class ThreadPool {
+ public:
+  explicit ThreadPool(unsigned threads);
+  ~ThreadPool();
+  ThreadPool(const ThreadPool &) = delete;
+  ThreadPool &operator=(const ThreadPool &) = delete;
+
+  unsigned threads() const { return static_cast<unsigned>(workers_.size()) + 1; }
+  void parallel_for(uint32_t n, const std::function<void(uint32_t)> &fn);
+
+ private:
+  void work();  // claims indices of the current job until none is left
+  void worker_loop();
+
+  std::vector<std::thread> workers_;
+  std::mutex mutex_;
+  std::condition_variable wake_, done_;
+  const std::function<void(uint32_t)> *job_ = nullptr;
+  uint32_t job_n_ = 0, next_ = 0, finished_ = 0;
+  uint64_t generation_ = 0;
+  bool stop_ = false;
+};
+
+// Where the HER keys are in an env's observations, and the shapes the agent is set up with.
+struct GoalLayout {
+  uint32_t observation_index = 0, achieved_goal_index = 0, desired_goal_index = 0;
+  uint32_t obs_dim = 0, goal_dim = 0, action_dim = 0;
+  uint32_t max_episode_steps = 0;
+  std::vector<float> action_low, action_high;
+  std::vector<uint32_t> tensor_numel;  // numel of every observation tensor, in spec order
+};
+
+// Reads the layout from the env's spec and goal extension. Throws std::runtime_error naming the env and what
+// is wrong: no goal extension, indices out of range, mismatched goal sizes, a non-float32 tensor, an unbounded
+// action, a zero time limit.
+GoalLayout goal_layout(const aacher_env &env, const std::string &env_id);
+
+// One finished episode with owned arrays (see aacher_episode), plus what the metrics need.
+struct Episode {
+  uint32_t steps = 0;           // T
+  std::vector<float> obs;       // (T+1) x obs_dim
+  std::vector<float> ag;        // (T+1) x goal_dim
+  std::vector<float> g;         // T x goal_dim
+  std::vector<float> u;         // T x action_dim
+  double reward_sum = 0.0;      // sum of the step rewards
+  bool success = false;         // success reported by the last step
+  bool terminated = false;      // the last step reported terminated
+  bool truncated = false;       // the last step reported truncated
+  double q_sum = 0.0;           // sum over steps of act()'s q (only when asked for)
+
+  aacher_episode view() const { return {steps, obs.data(), ag.data(), g.data(), u.data()}; }
+};
+
+// N env instances of one env id with their observation buffers.
+class EnvBatch {
+ public:
+  // Takes ownership of `envs` (all of the same env, non-empty). Throws like goal_layout() and when the
+  // instances disagree on their shapes.
+  EnvBatch(std::vector<aacher_env *> envs, const std::string &env_id, unsigned threads);
+  ~EnvBatch();
+  EnvBatch(const EnvBatch &) = delete;
+  EnvBatch &operator=(const EnvBatch &) = delete;
+
+  uint32_t size() const { return static_cast<uint32_t>(slots_.size()); }
+  const GoalLayout &layout() const { return layout_; }
+  aacher_env &env(uint32_t i) { return *slots_[i].env; }
+
+  // Runs one episode on each of the first seeds.size() instances (reset with seeds[i]), acting through
+  // `agent` with `explore`; with want_q the act() q values are summed into Episode::q_sum. out is resized to
+  // seeds.size(). Throws std::runtime_error with the env's or agent's message on failure.
+  void run(aacher_agent &agent, const std::vector<uint64_t> &seeds, bool explore, bool want_q,
+           std::vector<Episode> &out);
+
+ private:
+  struct Slot {
+    aacher_env *env = nullptr;
+    std::vector<std::vector<float>> tensors;  // current observation tensors
+    std::vector<float *> pointers;            // tensors[k].data(), as reset/step want them
+    std::string error;                        // set by a failed reset/step on a worker thread
+  };
+
+  void record_obs(Slot &slot, Episode &ep, uint32_t t) const;  // obs[t] and ag[t] from the tensors
+
+  std::string env_id_;
+  GoalLayout layout_;
+  std::vector<Slot> slots_;
+  ThreadPool pool_;
+  std::vector<float> batch_obs_, batch_goal_, batch_action_, batch_q_;  // act() buffers, sized once
+};
+
+}  // namespace aacher::host

@@ -1,0 +1,14 @@
+# The plugins here are third-party style: each is its own CMake project built against the build-tree SDK
+# package only (never against project targets), then dropped into the host's plugin folder.
+include(ExternalProject)
+foreach(p pointmass)
+  ExternalProject_Add(plugin_${p}
+    SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/${p}
+    BINARY_DIR ${CMAKE_CURRENT_BINARY_DIR}/${p}
+    CMAKE_ARGS -DAacherSDK_DIR=${PROJECT_BINARY_DIR}/sdk
+               -DCMAKE_BUILD_TYPE=${CMAKE_BUILD_TYPE}
+               -DCMAKE_C_COMPILER=${CMAKE_C_COMPILER}
+               -DCMAKE_LIBRARY_OUTPUT_DIRECTORY=${AACHER_PLUGIN_DIR}
+    BUILD_ALWAYS ON
+    INSTALL_COMMAND "")
+endforeach()

@@ -1,0 +1,320 @@
+// URDF -> RobotModel with urdfdom, meshes with assimp (see model.hpp).
+//
+// Mesh path rule: "package://<pkg>/<rest>" resolves against the nearest folder named <pkg> among the URDF's
+// folder and its ancestors, and against the URDF's folder itself when none is named <pkg> (so a description
+// folder is self-contained whatever it is called). "file://<abs>" is taken as is. Any other relative path
+// resolves against the URDF's folder; an absolute path is taken as is.
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+
+#include <assimp/Importer.hpp>
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <console_bridge/console.h>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <queue>
+#include <sstream>
+#include <urdf_parser/urdf_parser.h>
+
+#include "aacher/robots/model.hpp"
+
+namespace aacher::robots {
+namespace fs = std::filesystem;
+
+namespace {
+
+[[noreturn]] void fail(const std::string &file, const std::string &what) { throw LoadError(file + ": " + what); }
+
+// urdfdom reports its reasons through console_bridge; collect them so the error names the element.
+class CaptureHandler : public console_bridge::OutputHandler {
+ public:
+  void log(const std::string &text, console_bridge::LogLevel level, const char *, int) override {
+    if (level >= console_bridge::CONSOLE_BRIDGE_LOG_WARN) {
+      if (!messages.empty()) messages += "; ";
+      messages += text;
+    }
+  }
+  std::string messages;
+};
+
+std::mutex &console_mutex() {
+  static std::mutex m;
+  return m;
+}
+
+Eigen::Isometry3d to_iso(const urdf::Pose &p) {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear() = Eigen::Quaterniond(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z).normalized().toRotationMatrix();
+  t.translation() = Eigen::Vector3d(p.position.x, p.position.y, p.position.z);
+  return t;
+}
+
+fs::path resolve_mesh_path(const std::string &name, const fs::path &urdf_dir) {
+  const std::string pkg_prefix = "package://", file_prefix = "file://";
+  if (name.rfind(pkg_prefix, 0) == 0) {
+    const std::string rest = name.substr(pkg_prefix.size());
+    const size_t slash = rest.find('/');
+    const std::string pkg = rest.substr(0, slash);
+    const std::string inside = slash == std::string::npos ? std::string() : rest.substr(slash + 1);
+    for (fs::path d = urdf_dir; !d.empty(); d = d.parent_path()) {
+      if (d.filename() == pkg) return d / inside;
+      if (d == d.parent_path()) break;
+    }
+    return urdf_dir / inside;
+  }
+  if (name.rfind(file_prefix, 0) == 0) return fs::path(name.substr(file_prefix.size()));
+  const fs::path p(name);
+  return p.is_absolute() ? p : urdf_dir / p;
+}
+
+Geometry convert_geometry(const urdf::Geometry &g, const urdf::Pose &origin, const std::string &file,
+                          const std::string &where, const fs::path &urdf_dir) {
+  Geometry out;
+  out.origin = to_iso(origin);
+  switch (g.type) {
+    case urdf::Geometry::BOX: {
+      const auto &b = static_cast<const urdf::Box &>(g);
+      out.type = Geometry::Type::Box;
+      out.box_size = Eigen::Vector3d(b.dim.x, b.dim.y, b.dim.z);
+      if (!(out.box_size.minCoeff() > 0)) fail(file, where + ": <box size> must be positive");
+      break;
+    }
+    case urdf::Geometry::SPHERE: {
+      out.type = Geometry::Type::Sphere;
+      out.radius = static_cast<const urdf::Sphere &>(g).radius;
+      if (!(out.radius > 0)) fail(file, where + ": <sphere radius> must be positive");
+      break;
+    }
+    case urdf::Geometry::CYLINDER: {
+      const auto &c = static_cast<const urdf::Cylinder &>(g);
+      out.type = Geometry::Type::Cylinder;
+      out.radius = c.radius;
+      out.length = c.length;
+      if (!(out.radius > 0 && out.length > 0)) fail(file, where + ": <cylinder> radius and length must be positive");
+      break;
+    }
+    case urdf::Geometry::MESH: {
+      const auto &m = static_cast<const urdf::Mesh &>(g);
+      out.type = Geometry::Type::Mesh;
+      const fs::path p = resolve_mesh_path(m.filename, urdf_dir);
+      std::error_code ec;
+      if (!fs::is_regular_file(p, ec))
+        fail(file, where + ": mesh '" + m.filename + "' not found (looked for " + p.string() + ")");
+      out.mesh_file = fs::absolute(p).lexically_normal().string();
+      try {
+        out.mesh = load_mesh(out.mesh_file, Eigen::Vector3d(m.scale.x, m.scale.y, m.scale.z));
+      } catch (const LoadError &e) {
+        fail(file, where + ": " + e.what());
+      }
+      break;
+    }
+  }
+  return out;
+}
+
+// Positive definite and physically consistent (triangle inequality on the principal moments).
+bool inertia_ok(const Eigen::Matrix3d &I) {
+  if (!I.allFinite()) return false;
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(I);
+  const Eigen::Vector3d e = es.eigenvalues();
+  if (!(e.minCoeff() > 0)) return false;
+  const double tol = 1e-9 * e.maxCoeff();
+  return e[0] + e[1] + tol >= e[2] && e[0] + e[2] + tol >= e[1] && e[1] + e[2] + tol >= e[0];
+}
+
+}  // namespace
+
+std::shared_ptr<const TriangleMesh> load_mesh(const std::string &path, const Eigen::Vector3d &scale) {
+  Assimp::Importer importer;
+  // PreTransformVertices bakes node transforms (and COLLADA units) into the vertices: one flat mesh.
+  const aiScene *scene = importer.ReadFile(
+      path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices |
+                aiProcess_SortByPType);
+  if (!scene || !scene->mRootNode || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE))
+    throw LoadError(path + ": cannot read mesh: " + importer.GetErrorString());
+  auto mesh = std::make_shared<TriangleMesh>();
+  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
+    const aiMesh *am = scene->mMeshes[m];
+    if (!(am->mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;
+    const auto base = static_cast<uint32_t>(mesh->vertices.size());
+    for (unsigned v = 0; v < am->mNumVertices; ++v) {
+      const aiVector3D &p = am->mVertices[v];
+      mesh->vertices.emplace_back(static_cast<float>(p.x * scale.x()), static_cast<float>(p.y * scale.y()),
+                                  static_cast<float>(p.z * scale.z()));
+    }
+    for (unsigned f = 0; f < am->mNumFaces; ++f) {
+      const aiFace &face = am->mFaces[f];
+      if (face.mNumIndices != 3) continue;
+      mesh->triangles.push_back({base + face.mIndices[0], base + face.mIndices[1], base + face.mIndices[2]});
+    }
+  }
+  if (mesh->triangles.empty()) throw LoadError(path + ": mesh has no triangles");
+  return mesh;
+}
+
+RobotModel load_urdf(const std::string &path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw LoadError(path + ": cannot open the file");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  const std::string xml = buffer.str();
+
+  urdf::ModelInterfaceSharedPtr src;
+  {
+    std::lock_guard<std::mutex> lock(console_mutex());
+    CaptureHandler capture;
+    console_bridge::useOutputHandler(&capture);
+    src = urdf::parseURDF(xml);
+    console_bridge::restorePreviousOutputHandler();
+    if (!src) fail(path, "not a valid URDF: " + (capture.messages.empty() ? "urdfdom refused it" : capture.messages));
+  }
+  const fs::path urdf_dir = fs::absolute(fs::path(path)).parent_path();
+
+  RobotModel model;
+  model.name = src->getName();
+  model.source_file = fs::absolute(path).lexically_normal().string();
+
+  // Walk the tree from the root breadth-first so joints come out in topological order.
+  const urdf::LinkConstSharedPtr root = src->getRoot();
+  if (!root) fail(path, "no root link");
+  std::map<std::string, int> link_ids;
+  std::queue<urdf::LinkConstSharedPtr> todo;
+  todo.push(root);
+  while (!todo.empty()) {
+    const urdf::LinkConstSharedPtr l = todo.front();
+    todo.pop();
+    if (link_ids.count(l->name)) fail(path, "<link name=\"" + l->name + "\"> is reached twice: the joints form a loop");
+    const int id = static_cast<int>(model.links.size());
+    link_ids[l->name] = id;
+    Link link;
+    link.name = l->name;
+    const std::string where = "<link name=\"" + l->name + "\">";
+    if (l->inertial) {
+      const urdf::Inertial &in = *l->inertial;
+      link.has_inertial = true;
+      link.inertial.mass = in.mass;
+      link.inertial.origin = to_iso(in.origin);
+      link.inertial.inertia << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
+      if (!(in.mass > 0) || !std::isfinite(in.mass))
+        fail(path, where + " <inertial><mass value=\"" + std::to_string(in.mass) + "\"> must be positive");
+      if (!inertia_ok(link.inertial.inertia))
+        fail(path, where + " <inertial><inertia> is not positive definite or violates the triangle inequality");
+    }
+    const auto &visuals = l->visual_array;
+    for (size_t k = 0; k < visuals.size(); ++k) {
+      if (!visuals[k]->geometry) fail(path, where + " <visual> has no geometry");
+      Geometry g = convert_geometry(*visuals[k]->geometry, visuals[k]->origin, path,
+                                    where + " <visual> " + std::to_string(k), urdf_dir);
+      if (visuals[k]->material) {
+        const urdf::Color &c = visuals[k]->material->color;
+        g.rgba = Eigen::Vector4d(c.r, c.g, c.b, c.a);
+      }
+      link.visuals.push_back(std::move(g));
+    }
+    const auto &collisions = l->collision_array;
+    for (size_t k = 0; k < collisions.size(); ++k) {
+      if (!collisions[k]->geometry) fail(path, where + " <collision> has no geometry");
+      link.collisions.push_back(convert_geometry(*collisions[k]->geometry, collisions[k]->origin, path,
+                                                 where + " <collision> " + std::to_string(k), urdf_dir));
+    }
+    model.links.push_back(std::move(link));
+
+    for (const urdf::JointSharedPtr &j : l->child_joints) {
+      const std::string jw = "<joint name=\"" + j->name + "\">";
+      Joint joint;
+      joint.name = j->name;
+      switch (j->type) {
+        case urdf::Joint::REVOLUTE: joint.type = Joint::Type::Revolute; break;
+        case urdf::Joint::CONTINUOUS: joint.type = Joint::Type::Continuous; break;
+        case urdf::Joint::PRISMATIC: joint.type = Joint::Type::Prismatic; break;
+        case urdf::Joint::FIXED: joint.type = Joint::Type::Fixed; break;
+        default: fail(path, jw + ": type must be revolute, continuous, prismatic or fixed");
+      }
+      joint.parent_link = id;
+      joint.origin = to_iso(j->parent_to_joint_origin_transform);
+      const Eigen::Vector3d axis(j->axis.x, j->axis.y, j->axis.z);
+      if (joint.type != Joint::Type::Fixed) {
+        if (!(axis.norm() > 1e-9)) fail(path, jw + " <axis> must be non-zero");
+        joint.axis = axis.normalized();
+      }
+      if (j->limits && joint.type != Joint::Type::Fixed) {
+        joint.has_limits = joint.type != Joint::Type::Continuous;
+        joint.lower = j->limits->lower;
+        joint.upper = j->limits->upper;
+        joint.effort = j->limits->effort;
+        joint.velocity = j->limits->velocity;
+        if (joint.has_limits && !(joint.lower <= joint.upper))
+          fail(path, jw + " <limit>: lower > upper");
+      }
+      if (j->dynamics) {
+        joint.damping = j->dynamics->damping;
+        joint.friction = j->dynamics->friction;
+      }
+      const urdf::LinkConstSharedPtr child = src->getLink(j->child_link_name);
+      if (!child) fail(path, jw + ": child link '" + j->child_link_name + "' does not exist");
+      // Child ids are assigned in BFS order: its id is the current count plus the queue length.
+      joint.child_link = static_cast<int>(model.links.size() + todo.size());
+      model.links[id].child_joints.push_back(static_cast<int>(model.joints.size()));
+      model.joints.push_back(std::move(joint));
+      todo.push(child);
+    }
+  }
+  for (size_t j = 0; j < model.joints.size(); ++j) model.links[model.joints[j].child_link].parent_joint = static_cast<int>(j);
+  if (model.links.size() != src->links_.size()) fail(path, "some links are not connected to the root link '" + root->name + "'");
+  // A link moved by a joint needs mass; massless links are fine only when welded (fixed) to something.
+  for (const Joint &j : model.joints) {
+    const Link &c = model.links[j.child_link];
+    if (j.type != Joint::Type::Fixed && !c.has_inertial)
+      fail(path, "<link name=\"" + c.name + "\"> is moved by <joint name=\"" + j.name + "\"> but has no <inertial>");
+  }
+  // Joints are in BFS order, which is topological: check the invariant the header promises.
+  for (size_t j = 0; j < model.joints.size(); ++j) {
+    const int p = model.joints[j].parent_link;
+    if (p != model.root_link && model.links[p].parent_joint >= static_cast<int>(j)) fail(path, "internal: joint order");
+  }
+  return model;
+}
+
+int RobotModel::link_index(const std::string &n) const {
+  for (size_t i = 0; i < links.size(); ++i)
+    if (links[i].name == n) return static_cast<int>(i);
+  return -1;
+}
+
+int RobotModel::joint_index(const std::string &n) const {
+  for (size_t i = 0; i < joints.size(); ++i)
+    if (joints[i].name == n) return static_cast<int>(i);
+  return -1;
+}
+
+std::vector<int> RobotModel::movable_joints() const {
+  std::vector<int> out;
+  for (size_t i = 0; i < joints.size(); ++i)
+    if (joints[i].type != Joint::Type::Fixed) out.push_back(static_cast<int>(i));
+  return out;
+}
+
+std::vector<Eigen::Isometry3d> RobotModel::link_poses(const std::vector<double> &q, const Eigen::Isometry3d &base) const {
+  const std::vector<int> movable = movable_joints();
+  if (q.size() != movable.size())
+    throw std::invalid_argument("link_poses: expected " + std::to_string(movable.size()) + " joint positions, got " +
+                                std::to_string(q.size()));
+  std::vector<double> qj(joints.size(), 0.0);
+  for (size_t k = 0; k < movable.size(); ++k) qj[movable[k]] = q[k];
+  std::vector<Eigen::Isometry3d> poses(links.size(), Eigen::Isometry3d::Identity());
+  poses[root_link] = base;
+  for (size_t j = 0; j < joints.size(); ++j) {
+    const Joint &jt = joints[j];
+    Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();
+    if (jt.type == Joint::Type::Revolute || jt.type == Joint::Type::Continuous)
+      motion.linear() = Eigen::AngleAxisd(qj[j], jt.axis).toRotationMatrix();
+    else if (jt.type == Joint::Type::Prismatic)
+      motion.translation() = qj[j] * jt.axis;
+    poses[jt.child_link] = poses[jt.parent_link] * jt.origin * motion;
+  }
+  return poses;
+}
+
+}  // namespace aacher::robots

@@ -1,0 +1,106 @@
+/* AACHER agent interface "aacher.agent/1": the host drives the loop (DESIGN.md section 3), the agent owns
+ * its networks, optimiser, normaliser and replay buffer.
+ *
+ * Call order: create -> setup -> { act, store_episodes, train, update_targets, metrics, save, load }* -> destroy.
+ */
+#ifndef AACHER_AGENT_H
+#define AACHER_AGENT_H
+
+#include "aacher/env.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define AACHER_AGENT_INTERFACE "aacher.agent/1"
+
+/* What the agent learns on, given once to setup(). */
+typedef struct aacher_agent_setup {
+  uint32_t obs_dim;                 /* elements of "observation" */
+  uint32_t goal_dim;                /* elements of "achieved_goal" and "desired_goal" */
+  uint32_t action_dim;              /* elements of the action */
+  const float *action_low;          /* action_dim values */
+  const float *action_high;         /* action_dim values */
+  uint32_t max_episode_steps;       /* T: the longest episode store_episodes() will see */
+  const aacher_goal_reward *reward; /* HER relabelling; valid until the agent is destroyed */
+  const char *env_id;               /* descriptor id of the env, recorded in checkpoints */
+  uint64_t seed;                    /* seeds every random stream of the agent */
+  uint32_t threads;                 /* worker threads the agent may use (>= 1) */
+} aacher_agent_setup;
+
+/* One finished episode of T = steps transitions (T <= max_episode_steps; shorter when truncated early).
+ * All arrays are row-major and only read during the call. */
+typedef struct aacher_episode {
+  uint32_t steps;              /* T */
+  const float *obs;            /* (T+1) x obs_dim */
+  const float *achieved_goal;  /* (T+1) x goal_dim */
+  const float *desired_goal;   /* T x goal_dim */
+  const float *actions;        /* T x action_dim */
+} aacher_episode;
+
+typedef struct aacher_metric {
+  const char *name;  /* e.g. "train/critic_loss"; baselines' names where they exist */
+  double value;
+} aacher_metric;
+
+#define AACHER_SAVE_REPLAY 0x1u /* save(): include the replay buffer */
+
+typedef struct aacher_agent aacher_agent;
+struct aacher_agent {
+  const aacher_descriptor *descriptor;
+  void *agent_data;
+
+  /* [instance] Frees the instance. */
+  void (*destroy)(aacher_agent *self);
+  /* [instance] The message of the last failed call, "" if none. Valid until the next call. */
+  const char *(*last_error)(const aacher_agent *self);
+  /* [instance] Sizes and allocates everything from the env's shapes. Called exactly once, before anything else. */
+  aacher_status (*setup)(aacher_agent *self, const aacher_agent_setup *setup);
+  /* [instance] Actions for n states: obs n x obs_dim, goal n x goal_dim -> action n x action_dim (within the
+   * action bounds). explore = 1 adds the training noise; 0 gives the deterministic (mean) action. If q is not
+   * NULL it receives n values: the critic's estimate at the returned action. */
+  aacher_status (*act)(aacher_agent *self, uint32_t n, const float *obs, const float *goal, int32_t explore,
+                       float *action, float *q);
+  /* [instance] Stores n finished episodes in the replay buffer and updates the normaliser from them. */
+  aacher_status (*store_episodes)(aacher_agent *self, uint32_t n, const aacher_episode *episodes);
+  /* [instance] Runs `batches` training batches (one gradient step each). */
+  aacher_status (*train)(aacher_agent *self, uint32_t batches);
+  /* [instance] Moves the target networks towards the current ones (Polyak). */
+  aacher_status (*update_targets)(aacher_agent *self);
+  /* [instance] Name/value pairs describing the agent's state since the last call (losses, normaliser stats,
+   * buffer size...). *out stays valid until the next call on this instance. */
+  aacher_status (*metrics)(aacher_agent *self, const aacher_metric **out, uint32_t *count);
+  /* [instance] Writes the whole learning state to `path` (a file the host names; the agent writes it
+   * atomically). flags: AACHER_SAVE_*. */
+  aacher_status (*save)(aacher_agent *self, const char *path, uint32_t flags);
+  /* [instance] Restores a state written by save(). Refuses, with a message saying which, a file from another
+   * agent, ensemble size or env shape, or a truncated/corrupted file; the agent is then unchanged. */
+  aacher_status (*load)(aacher_agent *self, const char *path);
+  /* [instance] An extension table by id, or NULL. */
+  const void *(*get_extension)(const aacher_agent *self, const char *extension_id);
+};
+
+/* ------------------------------------------------------------------------------------------------ */
+/* Host extension "aacher.collective/1": present when the host runs as one of several workers (MPI ranks).
+ * An agent that finds it sums gradients and normaliser statistics over all workers. */
+
+#define AACHER_COLLECTIVE_EXTENSION "aacher.collective/1"
+
+typedef struct aacher_collective {
+  uint32_t rank; /* this worker, 0..size-1 */
+  uint32_t size; /* number of workers */
+  /* [instance-of-caller] Element-wise sum of `data` (n floats) over all workers, in place. Every worker
+   * calls it in the same order with the same n. */
+  aacher_status (*allreduce_sum_f32)(const struct aacher_collective *self, float *data, uint64_t n);
+  /* Same, for doubles (normaliser sums and counts). */
+  aacher_status (*allreduce_sum_f64)(const struct aacher_collective *self, double *data, uint64_t n);
+  /* Overwrites `data` (n bytes) on every worker with rank 0's. */
+  aacher_status (*broadcast)(const struct aacher_collective *self, void *data, uint64_t n);
+  void *collective_data;
+} aacher_collective;
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* AACHER_AGENT_H */

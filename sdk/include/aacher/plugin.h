@@ -1,0 +1,174 @@
+/* AACHER plugin ABI: entry point, factory, descriptors, settings, host table.
+ *
+ * Pure C99. Nothing here allocates across the boundary: every pointer a plugin returns stays owned by the
+ * plugin and valid for the lifetime stated next to it. Every public name starts with `aacher_` / `AACHER_`.
+ *
+ * Threading classes used in the comments:
+ *   [thread-safe]  may be called from any thread, concurrently.
+ *   [main-thread]  called by the host from the thread that loaded the library, never concurrently.
+ *   [instance]     one instance is never called concurrently, but successive calls may come from different
+ *                  threads; different instances may be used concurrently.
+ */
+#ifndef AACHER_PLUGIN_H
+#define AACHER_PLUGIN_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ABI version. A library whose major differs from the host's is refused; minor is additive only
+ * (new interface ids, new extensions), so a host accepts any minor. */
+#define AACHER_ABI_MAJOR 1
+#define AACHER_ABI_MINOR 0
+#define AACHER_ABI_PATCH 0
+
+#if defined(_WIN32)
+#define AACHER_EXPORT __declspec(dllexport)
+#else
+#define AACHER_EXPORT __attribute__((visibility("default")))
+#endif
+
+typedef struct aacher_version {
+  uint32_t major;
+  uint32_t minor;
+  uint32_t patch;
+} aacher_version;
+
+/* Status codes returned by every fallible function. On anything but AACHER_OK the instance's
+ * last_error() says what went wrong. */
+typedef int32_t aacher_status;
+#define AACHER_OK 0
+#define AACHER_ERROR 1            /* generic failure */
+#define AACHER_INVALID_ARGUMENT 2 /* a bad setting, shape, pointer or value */
+#define AACHER_UNSUPPORTED 3      /* the call is valid but this plugin does not do it */
+#define AACHER_IO_ERROR 4         /* a file or network operation failed */
+#define AACHER_OUT_OF_MEMORY 5
+#define AACHER_INTERNAL 6         /* a bug inside the plugin (e.g. an exception caught at the boundary) */
+
+/* ------------------------------------------------------------------------------------------------ */
+/* Settings: the schema a descriptor publishes, and the resolved values the host passes to create(). */
+
+typedef int32_t aacher_param_type;
+#define AACHER_PARAM_BOOL 0
+#define AACHER_PARAM_INT 1
+#define AACHER_PARAM_FLOAT 2  /* double precision */
+#define AACHER_PARAM_STRING 3 /* free text, or one of `choices` when choice_count > 0 */
+#define AACHER_PARAM_FLOAT_LIST 4
+
+/* A typed value. Only the member matching `type` is meaningful. */
+typedef struct aacher_value {
+  aacher_param_type type;
+  int32_t b;               /* BOOL: 0 or 1 */
+  int64_t i;               /* INT */
+  double f;                /* FLOAT */
+  const char *s;           /* STRING: NUL-terminated, never NULL for a STRING value */
+  const double *list;      /* FLOAT_LIST: list_len values (may be NULL when list_len == 0) */
+  uint32_t list_len;
+} aacher_value;
+
+/* One entry of a config schema. Ranges are inclusive and apply to INT, FLOAT and every FLOAT_LIST element;
+ * has_min/has_max say whether a bound exists. */
+typedef struct aacher_param {
+  const char *key;            /* lowercase snake_case, unique within the descriptor; never "id" or "plugin" */
+  aacher_param_type type;
+  aacher_value default_value; /* must itself satisfy the range/choices; default_value.type == type */
+  int32_t has_min;
+  int32_t has_max;
+  double min;
+  double max;
+  const char *const *choices; /* STRING only: allowed values, or NULL */
+  uint32_t choice_count;
+  const char *doc;            /* one line: what it does, with its unit */
+} aacher_param;
+
+/* The resolved settings given to create(): exactly one entry per schema key, in schema order, each already
+ * checked against the schema by the host (type, range, choices), defaults filled in. Valid only during the
+ * create() call: a plugin copies what it keeps. */
+typedef struct aacher_setting {
+  const char *key;
+  aacher_value value;
+} aacher_setting;
+
+typedef struct aacher_settings {
+  uint32_t count;
+  const aacher_setting *items;
+} aacher_settings;
+
+/* ------------------------------------------------------------------------------------------------ */
+/* Descriptors: what a factory can create, readable without creating anything. */
+
+#define AACHER_KIND_ENV "env"
+#define AACHER_KIND_AGENT "agent"
+
+/* Descriptor flags. */
+#define AACHER_FLAG_NONDETERMINISTIC 0x1u /* reset(seed) does not reproduce episodes (e.g. real hardware) */
+
+typedef struct aacher_descriptor {
+  const char *id;          /* unique among all loaded plugins, e.g. "FetchPush", "aacher" */
+  const char *kind;        /* AACHER_KIND_ENV or AACHER_KIND_AGENT */
+  const char *interface_id;/* the instance table create() returns, e.g. AACHER_ENV_INTERFACE */
+  const char *version;     /* the plugin's own version, "MAJOR.MINOR.PATCH" */
+  const char *description; /* one line */
+  const aacher_param *params;
+  uint32_t param_count;
+  uint32_t flags;          /* AACHER_FLAG_* */
+} aacher_descriptor;
+
+/* ------------------------------------------------------------------------------------------------ */
+/* The host table, given to init() and to create(); valid until deinit() returns. */
+
+typedef int32_t aacher_log_level;
+#define AACHER_LOG_DEBUG 0
+#define AACHER_LOG_INFO 1
+#define AACHER_LOG_WARN 2
+#define AACHER_LOG_ERROR 3
+
+typedef struct aacher_host {
+  aacher_version abi;   /* the host's ABI version */
+  const char *name;     /* e.g. "aacher 0.1.0" */
+  void *host_data;      /* opaque, for the host */
+  /* [thread-safe] Writes one log line attributed to `source` (a descriptor id or library name). */
+  void (*log)(const struct aacher_host *host, aacher_log_level level, const char *source, const char *message);
+  /* [thread-safe] A host extension by id (e.g. AACHER_COLLECTIVE_EXTENSION), or NULL when the host has none. */
+  const void *(*get_extension)(const struct aacher_host *host, const char *extension_id);
+} aacher_host;
+
+/* ------------------------------------------------------------------------------------------------ */
+/* Factory and entry point. */
+
+#define AACHER_FACTORY_ID "aacher.factory/1"
+
+typedef struct aacher_factory {
+  /* [thread-safe] Number of descriptors. */
+  uint32_t (*count)(const struct aacher_factory *factory);
+  /* [thread-safe] Descriptor `index` (0 <= index < count), or NULL. Valid until deinit(). */
+  const aacher_descriptor *(*get_descriptor)(const struct aacher_factory *factory, uint32_t index);
+  /* [thread-safe] Creates an instance of descriptor `id`. Returns the instance table named by the
+   * descriptor's interface_id (e.g. aacher_env*), or NULL on failure, in which case a NUL-terminated
+   * message is written to `error` (at most error_len bytes, truncated). Destroy it with its destroy(). */
+  void *(*create)(const struct aacher_factory *factory, const aacher_host *host, const char *id,
+                  const aacher_settings *settings, char *error, size_t error_len);
+} aacher_factory;
+
+/* The one exported symbol of a plugin library: `const aacher_entry aacher_plugin_entry`. */
+#define AACHER_ENTRY_SYMBOL "aacher_plugin_entry"
+
+typedef struct aacher_entry {
+  aacher_version abi;  /* the ABI the library was built against: {AACHER_ABI_MAJOR, MINOR, PATCH} */
+  /* [main-thread] Called once after loading, before anything else. Returns 0 on failure (the library is
+   * then not used and deinit is not called). */
+  int32_t (*init)(const aacher_host *host);
+  /* [main-thread] Called once before the host stops using the library; every instance is destroyed. */
+  void (*deinit)(void);
+  /* [thread-safe] The factory with id `factory_id` (AACHER_FACTORY_ID), or NULL. */
+  const aacher_factory *(*get_factory)(const char *factory_id);
+} aacher_entry;
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* AACHER_PLUGIN_H */

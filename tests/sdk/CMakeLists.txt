@@ -1,0 +1,17 @@
+# The public headers compile as strict C99 and C11 (a build failure here is the test).
+add_library(sdk_c99_check OBJECT c_headers.c)
+target_link_libraries(sdk_c99_check PRIVATE aacher_sdk)
+set_target_properties(sdk_c99_check PROPERTIES C_STANDARD 99 C_EXTENSIONS OFF)
+target_compile_options(sdk_c99_check PRIVATE -pedantic -Werror)
+
+add_executable(test_sdk test_cpp_helper.cpp test_pointmass.cpp)
+target_link_libraries(test_sdk PRIVATE aacher_sdk GTest::gtest_main ${CMAKE_DL_LIBS})
+target_compile_definitions(test_sdk PRIVATE AACHER_POINTMASS_SO="${AACHER_PLUGIN_DIR}/pointmass.so")
+add_dependencies(test_sdk plugin_pointmass)
+gtest_discover_tests(test_sdk TEST_PREFIX "sdk." DISCOVERY_TIMEOUT 60)
+
+# A third party's workflow: install the SDK, build plugins/pointmass out of tree against it, drop it in via
+# AACHER_PLUGIN_PATH, and have the unchanged host list it and pass check-plugin on it.
+add_test(NAME sdk.out_of_tree_plugin
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/out_of_tree.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/out_of_tree $<$<TARGET_EXISTS:aacher>:$<TARGET_FILE:aacher>>)
