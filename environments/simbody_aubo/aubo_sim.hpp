@@ -22,8 +22,8 @@ struct SimOptions {
   std::string urdf;                   // path of aubo_i5.urdf
   double period = 0.05;               // control period, s: one env step
   std::string integrator = "rk_merson";  // "rk_merson" (error-controlled) or "semi_explicit_euler" (fixed step)
-  double accuracy = 1e-4;             // rk_merson: relative accuracy
-  double fixed_step = 0.001;          // semi_explicit_euler: step, s
+  double accuracy = 1e-3;             // rk_merson: relative accuracy
+  double fixed_step = 0.002;          // semi_explicit_euler: step, s
   bool servo = true;                  // false: no joint torques at all, the arm moves under gravity alone
   double omega_p = 15;                // position loop bandwidth, 1/s
   double omega_v = 60;                // velocity loop bandwidth, 1/s
@@ -64,6 +64,8 @@ class AuboSim {
   Joints qdot() const;
   Joints target() const;
   double time() const;
+  // Kinetic plus gravitational potential energy, J (conserved with the servos off).
+  double energy() const;
   // The joint torques acting now, by inverse dynamics of the simulated motion (M udot + c - g), so a test sees
   // what the arm actually got rather than what the servo meant to give.
   Joints applied_torques() const;
@@ -83,8 +85,9 @@ class AuboSim {
   // Internal integrator steps taken since set_state (for the README's measurements).
   long long integrator_steps() const;
 
+  struct Impl;  // opaque: keeps Simbody's headers out of this one
+
  private:
-  struct Impl;
   std::unique_ptr<Impl> impl_;
 };
 

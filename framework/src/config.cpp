@@ -199,7 +199,13 @@ void emit_value(YAML::Emitter &out, const aacher_value &v) {
       out << t;
       break;
     }
-    case AACHER_PARAM_STRING: out << std::string(v.s ? v.s : ""); break;
+    case AACHER_PARAM_STRING: {
+      // Quote what would read back as null; every other scalar reads back as the same string.
+      const std::string t = v.s ? v.s : "";
+      if (t.empty() || t == "~" || t == "null" || t == "Null" || t == "NULL") out << YAML::DoubleQuoted;
+      out << t;
+      break;
+    }
     case AACHER_PARAM_FLOAT_LIST:
       out << YAML::Flow << YAML::BeginSeq;
       for (uint32_t k = 0; k < v.list_len; ++k) {
@@ -289,7 +295,7 @@ SettingsStore resolve_settings(const YAML::Node &node, const std::string &sectio
   for (uint32_t k = 0; k < param_count; ++k) {
     const aacher_param &p = params[k];
     const YAML::Node given_node = node.IsMap() ? node[p.key] : YAML::Node();
-    if (!given_node.IsDefined()) {
+    if (!node.IsMap() || !given_node.IsDefined()) {  // note: a default Node() is null, not undefined
       out.add(p.key, p.default_value);
       continue;
     }

@@ -244,8 +244,6 @@ void check_state_matches(const HostState &st, const ExperimentInputs &in, const 
   if (st.episodes_per_cycle != cfg.episodes_per_cycle || st.cycles != cfg.cycles)
     refuse("train.episodes_per_cycle/cycles differ (" + std::to_string(st.episodes_per_cycle) + "/" +
            std::to_string(st.cycles) + " there)");
-  if (st.config_hash != config_fingerprint(in.resolved_yaml))
-    refuse("the config differs from the one the run was started with (compare with its config.yaml)");
 }
 
 int train(const ExperimentInputs &in, bool resume) {
@@ -276,6 +274,9 @@ int train(const ExperimentInputs &in, bool resume) {
     const std::string where = (fs::path(checkpoints_dir(run_dir)) / latest).string();
     const HostState st = load_checkpoint(run_dir, latest);
     check_state_matches(st, in, cfg, L, w, where);
+    if (st.config_hash != config_fingerprint(in.resolved_yaml))
+      log_warn("--resume: the config differs from the one '" + run_dir +
+               "' was started with (--set/--threads?); the results will differ from an uninterrupted run");
     const std::string agent_path = (fs::path(checkpoints_dir(run_dir)) / st.agent_file).string();
     if (s.agent->load(s.agent, agent_path.c_str()) != AACHER_OK)
       throw std::runtime_error("cannot resume from '" + agent_path + "': " + agent_error(*s.agent, "load"));

@@ -144,8 +144,21 @@ GoalLayout goal_layout(const aacher_env &env, const std::string &env_id) {
 
 EnvBatch::EnvBatch(std::vector<aacher_env *> envs, const std::string &env_id, unsigned threads)
     : env_id_(env_id), pool_(std::min<unsigned>(std::max(1u, threads), std::max<size_t>(1, envs.size()))) {
+  // The destructor does not run when the constructor throws: free the instances here then.
+  try {
+    init(envs);
+  } catch (...) {
+    for (aacher_env *e : envs)
+      if (e && e->destroy) e->destroy(e);
+    slots_.clear();
+    throw;
+  }
+}
+
+void EnvBatch::init(const std::vector<aacher_env *> &envs) {
+  const std::string &env_id = env_id_;
   slots_.resize(envs.size());
-  for (size_t i = 0; i < envs.size(); ++i) slots_[i].env = envs[i];  // owned from here on, even if we throw
+  for (size_t i = 0; i < envs.size(); ++i) slots_[i].env = envs[i];
   if (envs.empty()) throw std::runtime_error("env '" + env_id + "': no instances");
   layout_ = goal_layout(*envs[0], env_id);
   for (size_t i = 0; i < envs.size(); ++i) {

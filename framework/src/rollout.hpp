@@ -108,6 +108,7 @@ class EnvBatch {
     std::string error;                        // set by a failed reset/step on a worker thread
   };
 
+  void init(const std::vector<aacher_env *> &envs);  // the constructor's work
   void record_obs(Slot &slot, Episode &ep, uint32_t t) const;  // obs[t] and ag[t] from the tensors
 
   std::string env_id_;

@@ -1,5 +1,6 @@
 #include "aacher/learning/adam.hpp"
 
+#include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
 
@@ -28,12 +29,14 @@ void Adam::update(float *params, const float *grad, ThreadPool *pool) {
   const float b1 = beta1, b2 = beta2, e = eps;
   float *mp = m.data(), *vp = v.data();
   for_chunks(m.size(), pool, [&](size_t begin, size_t end) {
-    for (size_t i = begin; i < end; ++i) {
-      const float gi = grad[i];
-      mp[i] = b1 * mp[i] + (1.0f - b1) * gi;
-      vp[i] = b2 * vp[i] + (1.0f - b2) * gi * gi;
-      params[i] -= a * mp[i] / (std::sqrt(vp[i]) + e);
-    }
+    // Eigen arrays: vectorised sqrt (a plain loop with std::sqrt is not, because of errno).
+    using Arr = Eigen::Map<Eigen::ArrayXf>;
+    const Eigen::Index n = Eigen::Index(end - begin);
+    Arr mi(mp + begin, n), vi(vp + begin, n), p(params + begin, n);
+    Eigen::Map<const Eigen::ArrayXf> g(grad + begin, n);
+    mi = b1 * mi + (1.0f - b1) * g;
+    vi = b2 * vi + (1.0f - b2) * g.square();
+    p -= a * mi / (vi.sqrt() + e);
   });
 }
 

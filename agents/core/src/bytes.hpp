@@ -10,16 +10,20 @@
 
 namespace aacher::learning::bytes {
 
+inline void put_bytes(std::vector<uint8_t> &out, const void *p, size_t n) {
+  if (n == 0) return;
+  const size_t at = out.size();
+  out.resize(at + n);
+  std::memcpy(out.data() + at, p, n);
+}
 template <class T>
 void put(std::vector<uint8_t> &out, const T &v) {
-  const auto *p = reinterpret_cast<const uint8_t *>(&v);
-  out.insert(out.end(), p, p + sizeof(T));
+  put_bytes(out, &v, sizeof(T));
 }
 template <class T>
 void put_array(std::vector<uint8_t> &out, const T *v, size_t n) {
   put<uint64_t>(out, n);
-  const auto *p = reinterpret_cast<const uint8_t *>(v);
-  out.insert(out.end(), p, p + n * sizeof(T));
+  put_bytes(out, v, n * sizeof(T));
 }
 inline void put_string(std::vector<uint8_t> &out, const std::string &s) { put_array(out, s.data(), s.size()); }
 

@@ -26,7 +26,11 @@ MlpShape critic_shape(const LearnerConfig &c, const EnvShape &e) {
 // Distinct streams from one seed.
 uint64_t stream_seed(uint64_t seed, uint64_t stream) { return seed * 0x9E3779B97F4A7C15ull + stream * 0xD1B54A32D192ED03ull; }
 
-std::string ensemble_name(uint32_t a, uint32_t c) { return "A" + std::to_string(a) + "C" + std::to_string(c); }
+std::string ensemble_name(uint32_t a, uint32_t c) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "A%uC%u", a, c);
+  return buf;
+}
 
 }  // namespace
 
@@ -106,23 +110,14 @@ Learner::Learner(std::string agent_id, const LearnerConfig &config, const EnvSha
 
 Learner::~Learner() = default;
 
-void Learner::normalise_og(const float *o, const float *g, float *dst, uint32_t /*stride*/) const {
+void Learner::normalise_og(const float *o, const float *g, float *dst) const {
+  // Raw clip first (baselines' _preprocess_og), then normalise in place (element-wise, so in place is safe).
   const uint32_t O = env_.obs_dim, G = env_.goal_dim;
   const float c = cfg_.clip_obs;
-  float tmp_o[256], tmp_g[64];
-  // Raw clip first (as baselines' _preprocess_og), then normalise; dims above the stack buffers go in place
-  // through the output, which normalise() reads element by element before writing.
-  if (O <= 256 && G <= 64) {
-    for (uint32_t i = 0; i < O; ++i) tmp_o[i] = std::clamp(o[i], -c, c);
-    for (uint32_t i = 0; i < G; ++i) tmp_g[i] = std::clamp(g[i], -c, c);
-    o_stats_.normalise(tmp_o, dst);
-    g_stats_.normalise(tmp_g, dst + O);
-  } else {
-    for (uint32_t i = 0; i < O; ++i) dst[i] = std::clamp(o[i], -c, c);
-    for (uint32_t i = 0; i < G; ++i) dst[O + i] = std::clamp(g[i], -c, c);
-    o_stats_.normalise(dst, dst);
-    g_stats_.normalise(dst + O, dst + O);
-  }
+  for (uint32_t i = 0; i < O; ++i) dst[i] = std::clamp(o[i], -c, c);
+  for (uint32_t i = 0; i < G; ++i) dst[O + i] = std::clamp(g[i], -c, c);
+  o_stats_.normalise(dst, dst);
+  g_stats_.normalise(dst + O, dst + O);
 }
 
 void Learner::allreduce(std::vector<float> &v) const {
@@ -151,7 +146,7 @@ void Learner::act(uint32_t n, const float *obs, const float *goal, bool explore,
     act_actor_tr_ = actor_.make_trace(n);
     act_critic_tr_ = critic_.make_trace(n);
   }
-  for (uint32_t b = 0; b < n; ++b) normalise_og(obs + size_t(b) * O, goal + size_t(b) * G, &act_in_[b * Ia], 0);
+  for (uint32_t b = 0; b < n; ++b) normalise_og(obs + size_t(b) * O, goal + size_t(b) * G, &act_in_[b * Ia]);
   pool_.run(D, [&](size_t i) { actor_.forward(uint32_t(i), actor_p_.data(), act_in_.data(), n, act_actor_tr_); });
   const float mu = cfg_.max_u;
   std::fill(act_u_.begin(), act_u_.begin() + size_t(A) * n, 0.0f);
@@ -233,8 +228,8 @@ void Learner::prepare_inputs(const Batch &batch) {
   const float inv_mu = 1.0f / cfg_.max_u;
   for (uint32_t b = 0; b < n; ++b) {
     float *a1 = &actor_in_[b * Ia], *a2 = &actor_in2_[b * Ia];
-    normalise_og(&batch.o[size_t(b) * O], &batch.g[size_t(b) * G], a1, 0);
-    normalise_og(&batch.o2[size_t(b) * O], &batch.g[size_t(b) * G], a2, 0);
+    normalise_og(&batch.o[size_t(b) * O], &batch.g[size_t(b) * G], a1);
+    normalise_og(&batch.o2[size_t(b) * O], &batch.g[size_t(b) * G], a2);
     float *c1 = &critic_in_[b * Ic], *c2 = &critic_in_[(n + b) * Ic], *t = &target_critic_in_[b * Ic];
     std::copy_n(a1, Ia, c1);
     std::copy_n(a1, Ia, c2);
@@ -460,7 +455,7 @@ void write_atomically(const std::string &path, const std::vector<uint8_t> &data)
 
 void Learner::save(const std::string &path, bool with_replay) const {
   std::vector<uint8_t> out;
-  out.insert(out.end(), kMagic, kMagic + 8);
+  bytes::put_bytes(out, kMagic, 8);
   bytes::put<uint32_t>(out, kVersion);
   const size_t size_at = out.size();
   bytes::put<uint64_t>(out, 0);  // patched below

@@ -99,8 +99,9 @@ void EnsembleMlp::forward(uint32_t m, const float *params, const float *x, uint3
     CMat W(p + L.w, L.out, L.in);
     CMat X(in, L.in, batch);
     Mat A(base + L.act * C, L.out, batch);
-    A.noalias() = W * X;
-    A.colwise() += CVec(p + L.b, L.out);
+    // Start from the bias and accumulate the product: Eigen's `=` would first zero A anyway.
+    A.colwise() = CVec(p + L.b, L.out);
+    A.noalias() += W * X;
     if (hidden && L.rstd) {
       Mat xhat(base + L.xhat * C, L.out, batch);
       RowVec rstd(base + L.rstd * C, batch);

@@ -132,7 +132,7 @@ class Learner {
   void prepare_inputs(const Batch &batch);
   void forward_all(const Batch &batch, bool need_targets);
   Losses losses_from_forward(const Batch &batch, bool fill_douts);
-  void normalise_og(const float *o, const float *g, float *dst, uint32_t stride) const;
+  void normalise_og(const float *o, const float *g, float *dst) const;
   void allreduce(std::vector<float> &v) const;
 
   std::string agent_id_;

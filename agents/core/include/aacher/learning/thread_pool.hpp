@@ -36,20 +36,27 @@ class ThreadPool {
   }
 
  private:
+  // Tasks get global ticket numbers; job k owns tickets [begin, end). A task is claimed by a CAS that never
+  // moves the ticket past the job's end, so a worker that wakes late for a finished job claims nothing.
+  // The caller waits for its tasks to be done, not for every worker to check in (which, on a loaded
+  // machine, could wait for a worker that is not even scheduled).
+  struct Job {
+    void (*call)(void *, size_t) = nullptr;
+    void *ctx = nullptr;
+    uint64_t begin = 0, end = 0;
+  };
   void run_impl(size_t tasks, void (*call)(void *, size_t), void *ctx);
   void worker_loop();
-  void work();
+  void work(const Job &job);
 
   std::vector<std::thread> workers_;
   std::mutex mutex_;
   std::condition_variable start_cv_, done_cv_;
   uint64_t generation_ = 0;
-  unsigned active_ = 0;
   bool stop_ = false;
-  void (*call_)(void *, size_t) = nullptr;
-  void *ctx_ = nullptr;
-  size_t tasks_ = 0;
-  std::atomic<size_t> next_{0};
+  Job job_;
+  std::atomic<uint64_t> next_{0};  // next unclaimed ticket
+  std::atomic<uint64_t> done_{0};  // tickets finished
 };
 
 }  // namespace aacher::learning

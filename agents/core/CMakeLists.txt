@@ -1,0 +1,17 @@
+# The learning core shared by the agent plugins: MLP ensembles, Adam, normaliser, HER replay, the learner.
+# Static and position-independent so each plugin links its own copy; the framework never links it.
+add_library(aacher_learning STATIC
+  src/thread_pool.cpp
+  src/mlp.cpp
+  src/adam.cpp
+  src/normaliser.cpp
+  src/replay.cpp
+  src/learner.cpp)
+add_library(aacher::learning ALIAS aacher_learning)
+set_target_properties(aacher_learning PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_include_directories(aacher_learning PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(aacher_learning PUBLIC aacher_sdk Eigen3::Eigen Threads::Threads)
+# GCC 12 reports false -Wmaybe-uninitialized inside Eigen 3.4's AVX-512 GEMM kernels (system headers).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(aacher_learning PRIVATE -Wno-maybe-uninitialized)
+endif()

@@ -1,0 +1,351 @@
+// The Fetch tasks (Reach, Push, Slide, PickAndPlace) as one env plugin, after Gymnasium-Robotics' Fetch
+// definitions (see DESIGN.md section 4), simulated with Bullet's btMultiBody.
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <cstdio>
+#include <cstdlib>
+#include <random>
+
+#include "aacher/plugin.hpp"
+#include "fetch_sim.hpp"
+
+#ifndef AACHER_FETCH_URDF
+#error "AACHER_FETCH_URDF (the default robots/fetch/fetch.urdf path) must be defined by the build"
+#endif
+
+namespace aacher::bullet_fetch {
+namespace {
+
+constexpr int kSubsteps = 20;         // per env step
+constexpr double kSubstep = 0.002;    // seconds
+constexpr double kDt = kSubsteps * kSubstep;
+constexpr uint32_t kMaxSteps = 50;
+constexpr double kMaxDisplacement = 0.05;  // metres per step at |action| = 1
+constexpr double kTableTop = 0.4;
+constexpr double kFingerOpen = 0.05;  // each finger's travel, metres
+
+struct Task {
+  const char *id;
+  const char *description;
+  bool has_object;
+  bool block_gripper;    // fingers held closed, action[3] ignored
+  bool target_in_the_air;
+  bool puck;
+  double obj_range, target_range;
+  Eigen::Vector3d target_offset;
+  Eigen::Vector3d table_centre, table_half;
+  Eigen::Vector3d initial_grip;  // where the grip site starts (nominal; the IK solution is used exactly)
+};
+
+const std::array<Task, 4> &tasks() {
+  static const std::array<Task, 4> t = {{
+      {"FetchReach", "Fetch arm: move the gripper to a goal position (Bullet)", false, true, true, false, 0.15, 0.15,
+       {0, 0, 0}, {1.3, 0.75, 0.2}, {0.25, 0.35, 0.2}, {1.34, 0.75, 0.58}},
+      {"FetchPush", "Fetch arm: push a box to a goal on the table (Bullet)", true, true, false, false, 0.15, 0.15,
+       {0, 0, 0}, {1.3, 0.75, 0.2}, {0.25, 0.35, 0.2}, {1.34, 0.75, 0.58}},
+      {"FetchSlide", "Fetch arm: hit a low-friction puck so it slides to a far goal (Bullet)", true, true, false, true,
+       0.1, 0.3, {0.4, 0, 0}, {1.575, 0.75, 0.2}, {0.525, 0.45, 0.2}, {1.34, 0.75, 0.44}},
+      {"FetchPickAndPlace", "Fetch arm: grasp a box and place it at a goal, often in the air (Bullet)", true, false,
+       true, false, 0.15, 0.15, {0, 0, 0}, {1.3, 0.75, 0.2}, {0.25, 0.35, 0.2}, {1.34, 0.75, 0.58}},
+  }};
+  return t;
+}
+
+// Uniform double in [lo, hi) from the 53 high bits: the same on every platform and library.
+double uniform(std::mt19937_64 &rng, double lo, double hi) {
+  return lo + (hi - lo) * static_cast<double>(rng() >> 11) * 0x1.0p-53;
+}
+
+// The detached reward: a pure function of the two goals, shared by step() and compute_reward().
+struct RewardRule {
+  bool dense = false;
+  double threshold = 0.05;
+  double distance(const float *a, const float *d) const {
+    double s = 0;
+    for (int k = 0; k < 3; ++k) s += (double(a[k]) - double(d[k])) * (double(a[k]) - double(d[k]));
+    return std::sqrt(s);
+  }
+  float reward(const float *a, const float *d) const {
+    const double dist = distance(a, d);
+    return dense ? static_cast<float>(-dist) : (dist > threshold ? -1.0f : 0.0f);
+  }
+  bool success(const float *a, const float *d) const { return distance(a, d) < threshold; }
+};
+
+class FetchReward : public sdk::GoalReward {
+ public:
+  explicit FetchReward(RewardRule r) : rule_(r) {}
+  uint32_t goal_dim() const override { return 3; }
+  void compute_reward(uint32_t n, const float *a, const float *d, float *out) const override {
+    for (uint32_t k = 0; k < n; ++k) out[k] = rule_.reward(a + 3 * k, d + 3 * k);
+  }
+  void is_success(uint32_t n, const float *a, const float *d, float *out) const override {
+    for (uint32_t k = 0; k < n; ++k) out[k] = rule_.success(a + 3 * k, d + 3 * k) ? 1.0f : 0.0f;
+  }
+
+ private:
+  RewardRule rule_;
+};
+
+// Gripper pointing down, fingers closing along world y: the gripper's x axis is world -z.
+Eigen::Matrix3d gripper_down() { return Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY()).toRotationMatrix(); }
+
+// Damped-least-squares IK for position + orientation of the grip site, with the redundancy (elbow swivel)
+// pulled towards `rest` in the null space. Starts from q and returns the refined joint vector.
+ArmVector solve_ik(const ArmChain &chain, const Eigen::Isometry3d &base, ArmVector q,
+                         const Eigen::Vector3d &pos, const Eigen::Matrix3d &rot, const ArmVector &rest,
+                         int iterations) {
+  ArmJacobian J;
+  constexpr double lambda2 = 1e-4;  // damping: bounded steps near singularities and unreachable targets
+  for (int it = 0; it < iterations; ++it) {
+    const Eigen::Isometry3d t = chain.forward(q, base, &J);
+    Eigen::Matrix<double, 6, 1> e;
+    e.head<3>() = pos - t.translation();
+    const Eigen::AngleAxisd err(rot * t.linear().transpose());
+    e.tail<3>() = err.angle() * err.axis();
+    const Eigen::Matrix<double, 6, 6> A = J * J.transpose() + lambda2 * Eigen::Matrix<double, 6, 6>::Identity();
+    const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> solver(A);
+    // dq = J+ e + (I - J+ J) z with J+ = J^T (J J^T + lambda^2 I)^-1; z pulls the posture towards rest.
+    const ArmVector z = 0.2 * (rest - q);
+    const Eigen::Matrix<double, 6, 1> Jz = J * z;
+    const ArmVector dq = J.transpose() * solver.solve(e) + z - J.transpose() * solver.solve(Jz);
+    q = (q + dq).cwiseMax(chain.lower).cwiseMin(chain.upper);
+    if (e.norm() < 1e-7) break;
+  }
+  return q;
+}
+
+class FetchEnv : public sdk::GoalEnv {
+ public:
+  FetchEnv(const Task &task, const sdk::Settings &s) : task_(task) {
+    rule_.dense = s.get_string("reward_type") == "dense";
+    rule_.threshold = s.get_float("distance_threshold");
+    const std::string urdf = s.get_string("urdf");
+    try {
+      model_ = robots::load_urdf(urdf);
+    } catch (const robots::LoadError &e) {
+      throw sdk::Error(AACHER_IO_ERROR, std::string("setting 'urdf': ") + e.what());
+    }
+    try {
+      chain_ = make_chain(model_, "grip_site");
+    } catch (const std::runtime_error &e) {
+      throw sdk::Error(AACHER_INVALID_ARGUMENT, std::string("setting 'urdf': ") + e.what());
+    }
+    base_ = Eigen::Isometry3d::Identity();
+    base_.translation() = Eigen::Vector3d(0.82, 0.75, 0.0);
+
+    SceneSpec spec;
+    spec.has_object = task.has_object;
+    spec.cylinder = task.puck;
+    spec.object_half = task.puck ? Eigen::Vector3d(0.025, 0.025, 0.02) : Eigen::Vector3d(0.025, 0.025, 0.025);
+    spec.object_friction = task.puck ? 0.2 : 1.0;  // times the table's 0.5: puck 0.1 (slides), box 0.5 (slides, not tips)
+    spec.table_centre = task.table_centre;
+    spec.table_half = task.table_half;
+    spec.robot_base = base_;
+    spec.substep = kSubstep;
+    object_half_height_ = spec.object_half.z();
+    scene_ = std::make_unique<Scene>(model_, chain_, spec);
+
+    // The start posture: elbow up over the table, gripper down at the task's initial position.
+    ArmVector seed;
+    seed << 0, -0.85, 0, 1.97, 0, 0.45, 0;
+    rest_q_ = solve_ik(chain_, base_, seed, task.initial_grip, gripper_down(), seed, 200);
+    initial_grip_ = chain_.forward(rest_q_, base_, nullptr).translation();
+    if ((initial_grip_ - task.initial_grip).norm() > 1e-3)
+      throw sdk::Error(AACHER_INVALID_ARGUMENT, "setting 'urdf': " + urdf + ": the arm cannot reach the start position");
+
+    obs_dim_ = task.has_object ? 25 : 10;
+    const int64_t shapes[3] = {obs_dim_, 3, 3};
+    const char *names[3] = {"observation", "achieved_goal", "desired_goal"};
+    for (int k = 0; k < 3; ++k) {
+      obs_specs_[k] = aacher_tensor_spec{};
+      obs_specs_[k].name = names[k];
+      obs_specs_[k].dtype = AACHER_DTYPE_F32;
+      obs_specs_[k].rank = 1;
+      obs_specs_[k].shape[0] = shapes[k];
+    }
+    action_low_.fill(-1.0f);
+    action_high_.fill(1.0f);
+    spec_.observation_count = 3;
+    spec_.observations = obs_specs_.data();
+    spec_.action = aacher_tensor_spec{};
+    spec_.action.name = "action";
+    spec_.action.dtype = AACHER_DTYPE_F32;
+    spec_.action.rank = 1;
+    spec_.action.shape[0] = 4;
+    spec_.action.low = action_low_.data();
+    spec_.action.high = action_high_.data();
+    spec_.max_episode_steps = kMaxSteps;
+    rng_.seed(0);
+  }
+
+  const aacher_env_spec &spec() const override { return spec_; }
+  Indices goal_indices() const override { return {0, 1, 2}; }
+  std::unique_ptr<sdk::GoalReward> make_reward() const override { return std::make_unique<FetchReward>(rule_); }
+
+  void reset(uint64_t seed, float *const *obs) override {
+    if (!obs || !obs[0] || !obs[1] || !obs[2]) throw sdk::Error(AACHER_INVALID_ARGUMENT, "reset: NULL observation buffer");
+    if (seed != AACHER_SEED_NONE) rng_.seed(seed);
+    SceneStart start;
+    start.arm_q = rest_q_;
+    start.finger_q = 0;
+    if (task_.has_object) {
+      Eigen::Vector2d xy = initial_grip_.head<2>();
+      while ((xy - initial_grip_.head<2>()).norm() < 0.1)
+        xy = initial_grip_.head<2>() + Eigen::Vector2d(uniform(rng_, -task_.obj_range, task_.obj_range),
+                                                       uniform(rng_, -task_.obj_range, task_.obj_range));
+      start.object_pos = Eigen::Vector3d(xy.x(), xy.y(), kTableTop + object_half_height_);
+    }
+    goal_ = sample_goal();
+    scene_->start(start);
+    q_target_ = rest_q_;
+    grip_target_ = initial_grip_;
+    steps_ = 0;
+    done_ = false;
+    write_obs(obs);
+  }
+
+  void step(const float *action, float *const *obs, aacher_step_result &r) override {
+    if (done_) throw sdk::Error(AACHER_ERROR, "step after the episode was truncated: call reset first");
+    if (!obs[0] || !obs[1] || !obs[2]) throw sdk::Error(AACHER_INVALID_ARGUMENT, "step: NULL observation buffer");
+    double a[4];
+    for (int k = 0; k < 4; ++k) a[k] = std::isfinite(action[k]) ? std::clamp(double(action[k]), -1.0, 1.0) : 0.0;
+
+    // The commanded grip position moves by the action, like Fetch's mocap target; it is kept within 0.1 m of
+    // the real gripper (no wind-up while blocked) and inside the region the arm can reach over the table.
+    const Eigen::Vector3d grip = chain_.forward(scene_->arm_q(), base_, nullptr).translation();
+    grip_target_ += kMaxDisplacement * Eigen::Vector3d(a[0], a[1], a[2]);
+    grip_target_ = grip_target_.cwiseMax(grip - Eigen::Vector3d::Constant(0.1)).cwiseMin(grip + Eigen::Vector3d::Constant(0.1));
+    grip_target_ = grip_target_.cwiseMax(Eigen::Vector3d(1.0, 0.3, kTableTop + 0.022))
+                       .cwiseMin(Eigen::Vector3d(1.7, 1.2, 0.95));
+    const ArmVector q_new = solve_ik(chain_, base_, q_target_, grip_target_, gripper_down(), rest_q_, 8);
+    const ArmVector qd = (q_new - q_target_) / kDt;
+    const double finger = task_.block_gripper ? 0.0 : 0.5 * kFingerOpen * (a[3] + 1.0);
+    for (int k = 1; k <= kSubsteps; ++k) {
+      // Joint targets ramp over the step, so the arm moves smoothly instead of jumping.
+      scene_->set_targets(q_target_ + (double(k) / kSubsteps) * (q_new - q_target_), qd, finger);
+      scene_->substep();
+    }
+    if (std::getenv("FETCH_DEBUG")) {
+      const Eigen::Vector3d ik = chain_.forward(q_new, base_, nullptr).translation();
+      const Eigen::Vector3d now = chain_.forward(scene_->arm_q(), base_, nullptr).translation();
+      std::fprintf(stderr, "target %.4f %.4f %.4f ik %.4f %.4f %.4f now %.4f %.4f %.4f q_err %.4f\n", grip_target_.x(), grip_target_.y(), grip_target_.z(), ik.x(), ik.y(), ik.z(), now.x(), now.y(), now.z(), (scene_->arm_q() - q_new).norm());
+      std::fprintf(stderr, "  q %s\n", [&]{ std::string s; for (int k=0;k<7;++k) s += std::to_string(q_new[k]) + " "; return s; }().c_str());
+    }
+    q_target_ = q_new;
+    ++steps_;
+    write_obs(obs);
+    const float reward = rule_.reward(obs[1], obs[2]);
+    r.reward = reward;
+    r.success = rule_.success(obs[1], obs[2]) ? 1 : 0;
+    r.terminated = 0;
+    r.truncated = steps_ >= kMaxSteps ? 1 : 0;
+    r.info = nullptr;
+    done_ = r.truncated != 0;
+  }
+
+ private:
+  Eigen::Vector3d sample_goal() {
+    const double tr = task_.target_range;
+    Eigen::Vector3d g = initial_grip_ + Eigen::Vector3d(uniform(rng_, -tr, tr), uniform(rng_, -tr, tr), uniform(rng_, -tr, tr));
+    if (task_.has_object) {
+      g += task_.target_offset;
+      g.z() = kTableTop + object_half_height_;
+      if (task_.target_in_the_air && uniform(rng_, 0, 1) < 0.5) g.z() += uniform(rng_, 0, 0.45);
+    }
+    return g;
+  }
+
+  // [grip_pos, object_pos, object_rel_pos, gripper_state, object_rot, object_velp, object_velr, grip_velp,
+  //  gripper_vel]; velocities times dt, as Gymnasium-Robotics does. Reach: [grip_pos, gripper_state, grip_velp,
+  //  gripper_vel].
+  void write_obs(float *const *obs) const {
+    ArmJacobian J;
+    const ArmVector q = scene_->arm_q();
+    const Eigen::Vector3d grip = chain_.forward(q, base_, &J).translation();
+    const Eigen::Vector3d grip_velp = (J.topRows<3>() * scene_->arm_qd()) * kDt;
+    const Eigen::Vector2d fq = scene_->finger_q(), fqd = scene_->finger_qd() * kDt;
+    float *o = obs[0];
+    int i = 0;
+    auto put = [&](const auto &v) {
+      for (Eigen::Index k = 0; k < v.size(); ++k) o[i++] = static_cast<float>(v[k]);
+    };
+    Eigen::Vector3d object = grip;
+    if (task_.has_object) {
+      object = scene_->object_pos();
+      const Eigen::Matrix3d R = scene_->object_rot();
+      // Roll-pitch-yaw of R = Rz(yaw) Ry(pitch) Rx(roll).
+      const Eigen::Vector3d euler(std::atan2(R(2, 1), R(2, 2)), std::asin(std::clamp(-R(2, 0), -1.0, 1.0)),
+                                  std::atan2(R(1, 0), R(0, 0)));
+      put(grip);
+      put(object);
+      put(Eigen::Vector3d(object - grip));
+      put(fq);
+      put(euler);
+      put(Eigen::Vector3d(scene_->object_velp() * kDt - grip_velp));
+      put(Eigen::Vector3d(scene_->object_velr() * kDt));
+      put(grip_velp);
+      put(fqd);
+    } else {
+      put(grip);
+      put(fq);
+      put(grip_velp);
+      put(fqd);
+    }
+    for (int k = 0; k < 3; ++k) {
+      obs[1][k] = static_cast<float>(object[k]);
+      obs[2][k] = static_cast<float>(goal_[k]);
+    }
+  }
+
+  const Task &task_;
+  RewardRule rule_;
+  robots::RobotModel model_;
+  ArmChain chain_;
+  Eigen::Isometry3d base_;
+  std::unique_ptr<Scene> scene_;
+  ArmVector rest_q_, q_target_;
+  Eigen::Vector3d initial_grip_, grip_target_, goal_ = Eigen::Vector3d::Zero();
+  double object_half_height_ = 0.025;
+  int64_t obs_dim_ = 25;
+  std::mt19937_64 rng_;
+  uint32_t steps_ = 0;
+  bool done_ = true;
+  std::array<aacher_tensor_spec, 3> obs_specs_{};
+  std::array<float, 4> action_low_{}, action_high_{};
+  aacher_env_spec spec_{};
+};
+
+const char *const kRewardTypes[] = {"sparse", "dense"};
+
+const aacher_param *params() {
+  static const aacher_param p[] = {
+      sdk::param_string("reward_type", "sparse", kRewardTypes, 2, "sparse: -(d > distance_threshold); dense: -d (d in metres)"),
+      sdk::param_float("distance_threshold", 0.05, 1e-4, 1.0, "goal distance counted as success, metres"),
+      sdk::param_string("urdf", AACHER_FETCH_URDF, nullptr, 0, "the Fetch-like arm description (URDF with meshes)"),
+  };
+  return p;
+}
+
+const sdk::Registry &registry() {
+  static const sdk::Registry r = [] {
+    sdk::Registry reg;
+    for (const Task &t : tasks()) {
+      aacher_descriptor d{};
+      d.id = t.id;
+      d.version = "0.1.0";
+      d.description = t.description;
+      d.params = params();
+      d.param_count = 3;
+      reg.add_env(d, [&t](const aacher_host *, const sdk::Settings &s) { return std::make_unique<FetchEnv>(t, s); });
+    }
+    return reg;
+  }();
+  return r;
+}
+
+}  // namespace
+}  // namespace aacher::bullet_fetch
+
+AACHER_DEFINE_PLUGIN(aacher::bullet_fetch::registry)

@@ -1,0 +1,23 @@
+# AuboReach in Simbody (owner: aubo helper). `aubo_sim` is the physics (also used by the tests), `simbody_aubo`
+# the env plugin.
+find_package(Simbody REQUIRED CONFIG)
+
+add_library(aubo_sim STATIC aubo_sim.cpp)
+# Simbody 3.7's headers do not compile as C++20 (its index types' operator== become ambiguous with C++20's
+# reversed comparisons), so the one file that includes them is C++17. Its interface is plain C++17 too.
+set_target_properties(aubo_sim PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_STANDARD 17)
+# Debian built Simbody without NDEBUG and some of its classes change layout with it (StateImpl.h): a file that
+# includes its headers must not define NDEBUG either, or the inline code disagrees with the library's.
+target_compile_options(aubo_sim PRIVATE -UNDEBUG)
+target_include_directories(aubo_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+# Debian's SimbodyConfig.cmake defines the imported targets SimTKsimbody, SimTKmath, SimTKcommon.
+target_link_libraries(aubo_sim PUBLIC aacher::robots PRIVATE SimTKsimbody SimTKmath SimTKcommon)
+
+set(AACHER_AUBO_URDF ${AACHER_ROBOTS_DIR}/aubo_i5/aubo_i5.urdf CACHE INTERNAL "default AUBO-i5 URDF")
+# aacher_add_plugin reads this variable, but sdk/ sets it in its own directory scope only (reported upstream).
+if(NOT _AACHER_SDK_FUNCTIONS_DIR)
+  set(_AACHER_SDK_FUNCTIONS_DIR ${PROJECT_SOURCE_DIR}/sdk/cmake)
+endif()
+aacher_add_plugin(simbody_aubo plugin.cpp)
+target_link_libraries(simbody_aubo PRIVATE aubo_sim)
+target_compile_definitions(simbody_aubo PRIVATE AACHER_AUBO_URDF="${AACHER_AUBO_URDF}")

@@ -1,0 +1,58 @@
+// `aacher sweep SWEEP.yaml`: a grid of base configs x named settings x seeds, each run a separate
+// `aacher train` process in its own folder OUT/<base stem>/<setting>/seed_<S>, --jobs at a time. A sweep that is
+// started again skips the runs that finished, resumes the ones with a checkpoint and starts the rest afresh.
+// The sweep file's format is described at the top of configs/sweeps/paper_table1.yaml.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace aacher::host {
+
+// One `--set key=value` as the child gets it.
+struct SweepOverride {
+  std::string key;    // "agent.ensemble", "seed"
+  std::string value;  // YAML text, e.g. A10C10, 0.5, [1, 2]
+};
+
+struct SweepRun {
+  std::string base;       // the base config file (absolute)
+  std::string base_stem;  // its file stem: the first folder level under OUT
+  std::string setting;    // the setting's name: the second level
+  long long seed = 0;
+  std::string dir;        // OUT/<base stem>/<setting>/seed_<S>
+  std::vector<SweepOverride> overrides;  // the sweep's common `set:`, then the setting's (seed and run dir not included)
+};
+
+struct SweepPlan {
+  std::string file;     // the sweep file
+  std::string name;
+  std::string out_dir;  // as resolved (relative to the working directory unless absolute)
+  std::vector<std::string> settings;  // names in file order
+  std::vector<SweepRun> runs;         // base-major, then setting, then seed
+};
+
+// Reads and checks a sweep file. seeds > 0 replaces the file's seeds: a count becomes that count, a list is cut
+// to its first `seeds` entries. out_dir non-empty replaces the file's out_dir. Throws ConfigError naming the file
+// and the field.
+SweepPlan load_sweep(const std::string &file, int seeds = 0, const std::string &out_dir = "");
+
+// What a run folder holds: its progress.csv has every epoch its config.yaml asks for (done), it has a checkpoint
+// (resume), or neither (start).
+enum class RunState { start, resume, done };
+RunState run_state(const std::string &dir);
+
+struct SweepOptions {
+  std::string file;           // the sweep file
+  int jobs = 1;               // runs at a time
+  int seeds = 0;              // 0: the file's seeds
+  std::string out_dir;        // "": the file's out_dir
+  std::string aacher_binary;  // "": this process's own executable (/proc/self/exe)
+  bool dry_run = false;       // print what would run, start nothing, write nothing
+};
+
+// Runs the sweep. Returns the exit code: 0 when every run finished, 1 when any failed, 128+signal when stopped
+// by SIGINT/SIGTERM (which are forwarded to the runs first). Throws ConfigError on a bad sweep file.
+int run_sweep(const SweepOptions &options);
+
+}  // namespace aacher::host

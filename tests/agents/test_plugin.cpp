@@ -1,0 +1,224 @@
+// The agent plugins through their C tables, loaded with dlopen like the host does.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "plugin_loader.hpp"
+#include "point_task.hpp"
+
+namespace {
+
+struct FakeHost {
+  aacher_host host{};
+  const aacher_collective *collective = nullptr;
+  FakeHost() {
+    host.abi = {AACHER_ABI_MAJOR, AACHER_ABI_MINOR, AACHER_ABI_PATCH};
+    host.name = "agents test host";
+    host.host_data = this;
+    host.log = [](const aacher_host *, aacher_log_level, const char *, const char *) {};
+    host.get_extension = [](const aacher_host *h, const char *id) -> const void * {
+      auto *me = static_cast<FakeHost *>(h->host_data);
+      return std::strcmp(id, AACHER_COLLECTIVE_EXTENSION) == 0 ? me->collective : nullptr;
+    };
+  }
+};
+
+// Pretends to be one of two workers holding identical data: the sum doubles every value.
+struct TwoIdenticalWorkers {
+  aacher_collective table{};
+  int f32_calls = 0, f64_calls = 0, broadcasts = 0;
+  TwoIdenticalWorkers() {
+    table.rank = 0;
+    table.size = 2;
+    table.collective_data = this;
+    table.allreduce_sum_f32 = [](const aacher_collective *c, float *d, uint64_t n) {
+      static_cast<TwoIdenticalWorkers *>(c->collective_data)->f32_calls++;
+      for (uint64_t i = 0; i < n; ++i) d[i] *= 2.0f;
+      return AACHER_OK;
+    };
+    table.allreduce_sum_f64 = [](const aacher_collective *c, double *d, uint64_t n) {
+      static_cast<TwoIdenticalWorkers *>(c->collective_data)->f64_calls++;
+      for (uint64_t i = 0; i < n; ++i) d[i] *= 2.0;
+      return AACHER_OK;
+    };
+    table.broadcast = [](const aacher_collective *c, void *, uint64_t) {
+      static_cast<TwoIdenticalWorkers *>(c->collective_data)->broadcasts++;
+      return AACHER_OK;
+    };
+  }
+};
+
+const aacher_param *find_param(const aacher_descriptor *d, const char *key) {
+  for (uint32_t i = 0; i < d->param_count; ++i)
+    if (std::strcmp(d->params[i].key, key) == 0) return &d->params[i];
+  return nullptr;
+}
+
+aacher_agent *create(const plugin_loader::Library &lib, const FakeHost &host, const char *id,
+                     const std::map<std::string, std::string> &overrides, std::string *error = nullptr) {
+  plugin_loader::Settings s(lib.descriptor(id), overrides);
+  char err[512] = "";
+  auto *a = static_cast<aacher_agent *>(lib.factory->create(lib.factory, &host.host, id, &s.view, err, sizeof err));
+  if (error) *error = err;
+  return a;
+}
+
+struct PointSetup {
+  point_task::Reward reward;
+  float low[2] = {-1, -1}, high[2] = {1, 1};
+  aacher_agent_setup s{};
+  PointSetup() {
+    s.obs_dim = 2;
+    s.goal_dim = 2;
+    s.action_dim = 2;
+    s.action_low = low;
+    s.action_high = high;
+    s.max_episode_steps = 10;
+    s.reward = &reward.table;
+    s.env_id = "PointTest";
+    s.seed = 3;
+    s.threads = 2;
+  }
+};
+
+std::vector<point_task::Episode> episodes(int n) {
+  aacher::learning::Rng rng(4);
+  std::vector<point_task::Episode> out;
+  for (int i = 0; i < n; ++i)
+    out.push_back(point_task::run(rng, 10, 0.1f, [&](const float *, const float *, float *a) {
+      a[0] = rng.uniform(-1, 1);
+      a[1] = rng.uniform(-1, 1);
+    }));
+  return out;
+}
+
+void store(aacher_agent *a, const std::vector<point_task::Episode> &eps) {
+  std::vector<aacher_episode> v;
+  for (const auto &e : eps) v.push_back(e.view());
+  ASSERT_EQ(a->store_episodes(a, uint32_t(v.size()), v.data()), AACHER_OK) << a->last_error(a);
+}
+
+}  // namespace
+
+TEST(Plugin, DescriptorsAndSchemas) {
+  FakeHost host;
+  plugin_loader::Library ddpg(AGENT_DDPG_HER_PATH, &host.host), aacher(AGENT_AACHER_PATH, &host.host);
+  EXPECT_EQ(ddpg.entry->abi.major, uint32_t(AACHER_ABI_MAJOR));
+  ASSERT_EQ(ddpg.factory->count(ddpg.factory), 1u);
+  ASSERT_EQ(aacher.factory->count(aacher.factory), 1u);
+  const aacher_descriptor *d = ddpg.descriptor("ddpg_her"), *e = aacher.descriptor("aacher");
+  ASSERT_TRUE(d && e);
+  EXPECT_STREQ(e->kind, AACHER_KIND_AGENT);
+  EXPECT_STREQ(e->interface_id, AACHER_AGENT_INTERFACE);
+  EXPECT_EQ(find_param(d, "actors"), nullptr);  // DDPG+HER is fixed at one actor, one critic
+  ASSERT_NE(find_param(e, "actors"), nullptr);
+  EXPECT_EQ(find_param(e, "actors")->default_value.i, 10);
+  EXPECT_STREQ(find_param(e, "ensemble")->default_value.s, "");
+  for (const aacher_descriptor *x : {d, e}) {
+    EXPECT_DOUBLE_EQ(find_param(x, "polyak")->default_value.f, 0.99);
+    EXPECT_DOUBLE_EQ(find_param(x, "gamma")->default_value.f, 0.98);
+    EXPECT_EQ(find_param(x, "batch_size")->default_value.i, 256);
+    EXPECT_EQ(find_param(x, "buffer_size")->default_value.i, 1000000);
+    EXPECT_EQ(find_param(x, "layernorm")->default_value.b, 1);
+    for (uint32_t i = 0; i < x->param_count; ++i) EXPECT_TRUE(x->params[i].doc && *x->params[i].doc);
+  }
+}
+
+TEST(Plugin, EnsembleShorthandIsValidated) {
+  FakeHost host;
+  plugin_loader::Library lib(AGENT_AACHER_PATH, &host.host);
+  for (const char *bad : {"A0C3", "B3C3", "A3", "A3C", "A65C1", "A3C2x", "a3c3"}) {
+    std::string error;
+    aacher_agent *a = create(lib, host, "aacher", {{"ensemble", bad}}, &error);
+    EXPECT_EQ(a, nullptr) << bad;
+    EXPECT_NE(error.find("setting 'ensemble' = '" + std::string(bad) + "'"), std::string::npos) << error;
+    if (a) a->destroy(a);
+  }
+  // A valid shorthand wins over actors/critics: a checkpoint of A3C2 loads into actors=3 critics=2 only.
+  PointSetup su;
+  aacher_agent *a = create(lib, host, "aacher", {{"ensemble", "A3C2"}, {"actors", "5"}, {"hidden", "8"}, {"layers", "1"}});
+  ASSERT_NE(a, nullptr);
+  ASSERT_EQ(a->setup(a, &su.s), AACHER_OK) << a->last_error(a);
+  const std::string path = (std::filesystem::temp_directory_path() / "aacher_agents_plugin_a3c2.ckpt").string();
+  ASSERT_EQ(a->save(a, path.c_str(), 0), AACHER_OK) << a->last_error(a);
+  aacher_agent *b = create(lib, host, "aacher", {{"actors", "3"}, {"critics", "2"}, {"hidden", "8"}, {"layers", "1"}});
+  ASSERT_EQ(b->setup(b, &su.s), AACHER_OK);
+  EXPECT_EQ(b->load(b, path.c_str()), AACHER_OK) << b->last_error(b);
+  aacher_agent *c = create(lib, host, "aacher", {{"actors", "3"}, {"critics", "3"}, {"hidden", "8"}, {"layers", "1"}});
+  ASSERT_EQ(c->setup(c, &su.s), AACHER_OK);
+  EXPECT_EQ(c->load(c, path.c_str()), AACHER_INVALID_ARGUMENT);
+  EXPECT_NE(std::string(c->last_error(c)).find("ensemble size A3C2, this agent is A3C3"), std::string::npos)
+      << c->last_error(c);
+  for (aacher_agent *x : {a, b, c}) x->destroy(x);
+  std::filesystem::remove(path);
+}
+
+TEST(Plugin, TableCallsAndErrors) {
+  FakeHost host;
+  plugin_loader::Library ddpg(AGENT_DDPG_HER_PATH, &host.host), lib(AGENT_AACHER_PATH, &host.host);
+  aacher_agent *a = create(ddpg, host, "ddpg_her", {{"hidden", "16"}, {"layers", "2"}, {"batch_size", "32"}});
+  ASSERT_NE(a, nullptr);
+  float obs[2] = {0, 0}, goal[2] = {0.1f, 0.1f}, act[2], q;
+  EXPECT_NE(a->act(a, 1, obs, goal, 0, act, &q), AACHER_OK);  // before setup
+  EXPECT_NE(std::string(a->last_error(a)).find("setup"), std::string::npos);
+  PointSetup su;
+  ASSERT_EQ(a->setup(a, &su.s), AACHER_OK) << a->last_error(a);
+  EXPECT_NE(a->setup(a, &su.s), AACHER_OK);  // only once
+  ASSERT_EQ(a->act(a, 1, obs, goal, 1, act, &q), AACHER_OK);
+  EXPECT_LE(std::fabs(act[0]), 1.0f);
+  EXPECT_TRUE(std::isfinite(q));
+  store(a, episodes(4));
+  ASSERT_EQ(a->train(a, 3), AACHER_OK) << a->last_error(a);
+  ASSERT_EQ(a->update_targets(a), AACHER_OK);
+  const aacher_metric *m = nullptr;
+  uint32_t count = 0;
+  ASSERT_EQ(a->metrics(a, &m, &count), AACHER_OK);
+  std::map<std::string, double> metrics;
+  for (uint32_t i = 0; i < count; ++i) metrics[m[i].name] = m[i].value;
+  for (const char *k : {"train/critic_loss", "train/actor_loss", "stats_o/mean", "stats_o/std", "stats_g/mean",
+                        "stats_g/std", "buffer/transitions", "train/updates"})
+    EXPECT_TRUE(metrics.count(k)) << k;
+  EXPECT_EQ(metrics["buffer/transitions"], 40.0);
+  EXPECT_EQ(metrics["train/updates"], 3.0);
+  EXPECT_TRUE(std::isfinite(metrics["train/critic_loss"]));
+  // A bad episode is refused with a message.
+  aacher_episode bad = episodes(1)[0].view();
+  bad.steps = 11;
+  EXPECT_EQ(a->store_episodes(a, 1, &bad), AACHER_INVALID_ARGUMENT);
+  EXPECT_NE(std::string(a->last_error(a)).find("episode.steps = 11"), std::string::npos) << a->last_error(a);
+  // A ddpg_her checkpoint is refused by an aacher agent, naming the agent.
+  const std::string path = (std::filesystem::temp_directory_path() / "aacher_agents_plugin_ddpg.ckpt").string();
+  ASSERT_EQ(a->save(a, path.c_str(), AACHER_SAVE_REPLAY), AACHER_OK) << a->last_error(a);
+  aacher_agent *b = create(lib, host, "aacher", {{"actors", "1"}, {"critics", "1"}, {"hidden", "16"}, {"layers", "2"}, {"batch_size", "32"}});
+  ASSERT_EQ(b->setup(b, &su.s), AACHER_OK);
+  EXPECT_EQ(b->load(b, path.c_str()), AACHER_INVALID_ARGUMENT);
+  EXPECT_NE(std::string(b->last_error(b)).find("written by agent 'ddpg_her'"), std::string::npos) << b->last_error(b);
+  EXPECT_EQ(b->load(b, "/nonexistent/dir/x.ckpt"), AACHER_IO_ERROR);
+  EXPECT_EQ(a->get_extension(a, "no.such/1"), nullptr);
+  a->destroy(a);
+  b->destroy(b);
+  std::filesystem::remove(path);
+}
+
+TEST(Plugin, UsesTheHostCollectiveWhenPresent) {
+  FakeHost host;
+  TwoIdenticalWorkers workers;
+  host.collective = &workers.table;
+  plugin_loader::Library lib(AGENT_AACHER_PATH, &host.host);
+  aacher_agent *a = create(lib, host, "aacher", {{"ensemble", "A2C2"}, {"hidden", "8"}, {"layers", "1"}, {"batch_size", "16"}});
+  ASSERT_NE(a, nullptr);
+  PointSetup su;
+  ASSERT_EQ(a->setup(a, &su.s), AACHER_OK) << a->last_error(a);
+  EXPECT_EQ(workers.broadcasts, 2);  // actors and critics from rank 0
+  store(a, episodes(3));
+  EXPECT_EQ(workers.f64_calls, 2);  // obs and goal normaliser sums
+  const aacher_metric *m = nullptr;
+  uint32_t count = 0;
+  ASSERT_EQ(a->train(a, 4), AACHER_OK);
+  EXPECT_EQ(workers.f32_calls, 8);  // critic and actor gradients per batch
+  ASSERT_EQ(a->metrics(a, &m, &count), AACHER_OK);
+  a->destroy(a);
+}

@@ -1,0 +1,25 @@
+# Tests of the experiment loop (framework/src/{experiment,rollout,checkpoint,progress}.cpp), with their own small
+# plugins, kept out of <build>/plugins so the host's normal scan never sees them.
+if(NOT TARGET aacher_host)
+  return()
+endif()
+
+# aacher_add_plugin reads this variable, which sdk/ sets in its own directory scope only (reported to the lead).
+if(NOT _AACHER_SDK_FUNCTIONS_DIR)
+  set(_AACHER_SDK_FUNCTIONS_DIR ${PROJECT_SOURCE_DIR}/sdk/cmake)
+endif()
+aacher_add_plugin(exp_test_plugins test_plugins.cpp)
+set_target_properties(exp_test_plugins PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/plugins)
+
+add_executable(test_experiment test_experiment.cpp)
+target_link_libraries(test_experiment PRIVATE aacher_host GTest::gtest GTest::gtest_main)
+add_dependencies(test_experiment exp_test_plugins)
+set(_exp_defs
+  EXP_TEST_PLUGIN="$<TARGET_FILE:exp_test_plugins>"
+  EXP_TEST_WORK_DIR="${CMAKE_CURRENT_BINARY_DIR}/work")
+if(TARGET aacher)
+  add_dependencies(test_experiment aacher)
+  list(APPEND _exp_defs EXP_AACHER_BIN="$<TARGET_FILE:aacher>")
+endif()
+target_compile_definitions(test_experiment PRIVATE ${_exp_defs})
+gtest_discover_tests(test_experiment TEST_PREFIX "experiment." DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120)

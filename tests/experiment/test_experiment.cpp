@@ -1,0 +1,753 @@
+// Tests of the experiment loop: rollouts (thread pool, seeds, early ends), progress.csv, host checkpoints,
+// run_train/run_eval driven directly with the test plugins, and `aacher train` killed with SIGKILL and resumed.
+#include <dlfcn.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "aacher/plugin.hpp"
+#include "checkpoint.hpp"
+#include "experiment.hpp"
+#include "log.hpp"
+#include "progress.hpp"
+#include "rollout.hpp"
+
+extern char **environ;
+
+namespace fs = std::filesystem;
+using namespace aacher::host;
+
+namespace {
+
+// ---------------------------------------------------------------------------------------------------------
+// The test plugins, loaded with plain dlopen.
+
+struct Plugins {
+  aacher_host host{};
+  const aacher_factory *factory = nullptr;
+
+  static Plugins &get() {
+    static Plugins p;
+    return p;
+  }
+  const aacher_descriptor *desc(const std::string &id) const {
+    for (uint32_t i = 0; i < factory->count(factory); ++i)
+      if (id == factory->get_descriptor(factory, i)->id) return factory->get_descriptor(factory, i);
+    return nullptr;
+  }
+
+ private:
+  Plugins() {
+    host.abi = {AACHER_ABI_MAJOR, AACHER_ABI_MINOR, AACHER_ABI_PATCH};
+    host.name = "test_experiment";
+    host.log = plugin_log;
+    host.get_extension = [](const aacher_host *, const char *) -> const void * { return nullptr; };
+    void *h = dlopen(EXP_TEST_PLUGIN, RTLD_NOW | RTLD_LOCAL);
+    if (!h) throw std::runtime_error(std::string("dlopen: ") + dlerror());
+    const auto *entry = static_cast<const aacher_entry *>(dlsym(h, AACHER_ENTRY_SYMBOL));
+    if (!entry || !entry->init(&host)) throw std::runtime_error("test plugin entry/init failed");
+    factory = entry->get_factory(AACHER_FACTORY_ID);
+  }
+};
+
+// Resolved settings from a schema's defaults plus overrides (numbers; bools as 0/1).
+class SettingsFor {
+ public:
+  SettingsFor(const aacher_param *params, uint32_t n, const std::map<std::string, double> &set) {
+    for (uint32_t k = 0; k < n; ++k) {
+      aacher_setting s{params[k].key, params[k].default_value};
+      auto it = set.find(params[k].key);
+      if (it != set.end()) {
+        if (s.value.type == AACHER_PARAM_BOOL) s.value.b = it->second != 0;
+        if (s.value.type == AACHER_PARAM_INT) s.value.i = static_cast<int64_t>(it->second);
+        if (s.value.type == AACHER_PARAM_FLOAT) s.value.f = it->second;
+      }
+      items_.push_back(s);
+    }
+    for (const auto &[key, v] : set) {
+      bool known = false;
+      for (const auto &s : items_) known = known || key == s.key;
+      if (!known) throw std::runtime_error("test sets unknown key " + key);
+    }
+    view_ = {static_cast<uint32_t>(items_.size()), items_.data()};
+  }
+  const aacher_settings *view() const { return &view_; }
+
+ private:
+  std::vector<aacher_setting> items_;
+  aacher_settings view_{};
+};
+
+template <class T>
+T *create(const std::string &id, const SettingsFor &s, std::string &error) {
+  Plugins &p = Plugins::get();
+  char buf[512] = {};
+  void *made = p.factory->create(p.factory, &p.host, id.c_str(), s.view(), buf, sizeof buf);
+  if (!made) error = buf;
+  return static_cast<T *>(made);
+}
+
+std::string work_dir(const std::string &name) {
+  const auto *info = testing::UnitTest::GetInstance()->current_test_info();
+  fs::path p = fs::path(EXP_TEST_WORK_DIR) / (std::string(info->test_suite_name()) + "." + info->name()) / name;
+  fs::remove_all(p);
+  fs::create_directories(p.parent_path());
+  return p.string();
+}
+
+// One experiment, run through run_train/run_eval.
+struct Experiment {
+  std::string env_id = "ExpPoint", agent_id = "ExpLinear";
+  std::string make_env_id, make_agent_id;  // what the makers create ("" = env_id/agent_id)
+  uint64_t seed = 7;
+  std::string run_dir;
+  std::map<std::string, double> env_set, agent_set;
+  std::map<std::string, double> train_set = {{"epochs", 3},         {"cycles", 3},        {"episodes_per_cycle", 2},
+                                             {"batches_per_cycle", 4}, {"test_episodes", 3}};
+  std::string yaml = "seed: 7\nrun_dir: somewhere\nenv:\n  id: ExpPoint\n";
+
+  int train(bool resume = false) { return with_inputs([&](const ExperimentInputs &in) { return run_train(in, resume); }); }
+  int eval(const std::string &checkpoint) {
+    return with_inputs([&](const ExperimentInputs &in) { return run_eval(in, checkpoint); });
+  }
+
+  template <class F>
+  int with_inputs(F f) {
+    Plugins &p = Plugins::get();
+    const std::string eid = make_env_id.empty() ? env_id : make_env_id;
+    const std::string aid = make_agent_id.empty() ? agent_id : make_agent_id;
+    const aacher_descriptor *ed = p.desc(eid), *ad = p.desc(aid);
+    const SettingsFor es(ed->params, ed->param_count, env_set), as(ad->params, ad->param_count, agent_set);
+    const SettingsFor ts(train_params().data(), static_cast<uint32_t>(train_params().size()), train_set);
+    ExperimentInputs in;
+    in.run_dir = run_dir;
+    in.resolved_yaml = yaml;
+    in.seed = seed;
+    in.train = ts.view();
+    in.env_id = env_id;
+    in.agent_id = agent_id;
+    in.host = &p.host;
+    in.make_env = [&](std::string &error) { return create<aacher_env>(eid, es, error); };
+    in.make_agent = [&](std::string &error) { return create<aacher_agent>(aid, as, error); };
+    return f(in);
+  }
+};
+
+// The table without its timing columns (they hold wall-clock values).
+std::vector<std::vector<std::string>> reproducible(const CsvTable &t) {
+  std::vector<size_t> keep;
+  for (size_t c = 0; c < t.header.size(); ++c)
+    if (!is_timing_column(t.header[c])) keep.push_back(c);
+  std::vector<std::vector<std::string>> out;
+  auto pick = [&](const std::vector<std::string> &row) {
+    std::vector<std::string> r;
+    for (size_t c : keep) r.push_back(c < row.size() ? row[c] : "<missing>");
+    out.push_back(r);
+  };
+  pick(t.header);
+  for (const auto &row : t.rows) pick(row);
+  return out;
+}
+
+CsvTable progress_of(const std::string &run_dir) { return read_csv((fs::path(run_dir) / "progress.csv").string()); }
+
+size_t column(const CsvTable &t, const std::string &name) {
+  for (size_t c = 0; c < t.header.size(); ++c)
+    if (t.header[c] == name) return c;
+  ADD_FAILURE() << "no column " << name;
+  return 0;
+}
+
+// Runs f while capturing stderr (where the host logs errors); returns f's result and the text.
+template <class F>
+int capture_stderr(F f, std::string &text) {
+  testing::internal::CaptureStderr();
+  const int rc = f();
+  text = testing::internal::GetCapturedStderr();
+  return rc;
+}
+
+// A scripted agent that heads straight for the goal: a = clip(5 (g - ag)), ag = first goal_dim obs entries.
+class Oracle : public aacher::sdk::Agent {
+ public:
+  void setup(const aacher_agent_setup &s) override { setup_ = s; }
+  void act(uint32_t n, const float *obs, const float *goal, bool, float *action, float *q) override {
+    const uint32_t O = setup_.obs_dim, G = setup_.goal_dim, A = setup_.action_dim;
+    for (uint32_t i = 0; i < n; ++i)
+      for (uint32_t j = 0; j < A; ++j) {
+        const float d = j < G ? goal[i * G + j] - obs[i * O + j] : 0.0f;
+        action[i * A + j] = std::clamp(5.0f * d, setup_.action_low[j], setup_.action_high[j]);
+        if (q) q[i] = -1.0f;
+      }
+  }
+  void store_episodes(uint32_t, const aacher_episode *) override {}
+  void train(uint32_t) override {}
+  void update_targets() override {}
+  std::vector<std::pair<std::string, double>> metrics() override { return {}; }
+  void save(const std::string &, uint32_t) override {}
+  void load(const std::string &) override {}
+
+ private:
+  aacher_agent_setup setup_{};
+};
+
+const aacher_descriptor kOracleDesc = {"Oracle", AACHER_KIND_AGENT, AACHER_AGENT_INTERFACE, "1.0.0", "", nullptr, 0, 0};
+
+struct AgentPtr {
+  aacher_agent *a = nullptr;
+  ~AgentPtr() {
+    if (a) a->destroy(a);
+  }
+};
+
+std::unique_ptr<EnvBatch> make_batch(const std::string &id, uint32_t n, unsigned threads,
+                                     const std::map<std::string, double> &set = {}) {
+  const aacher_descriptor *d = Plugins::get().desc(id);
+  const SettingsFor s(d->params, d->param_count, set);
+  std::vector<aacher_env *> envs;
+  for (uint32_t i = 0; i < n; ++i) {
+    std::string error;
+    envs.push_back(create<aacher_env>(id, s, error));
+    if (!envs.back()) throw std::runtime_error(error);
+  }
+  return std::make_unique<EnvBatch>(std::move(envs), id, threads);
+}
+
+void setup_agent(aacher_agent *a, const GoalLayout &L, uint64_t seed) {
+  aacher_agent_setup s{};
+  s.obs_dim = L.obs_dim;
+  s.goal_dim = L.goal_dim;
+  s.action_dim = L.action_dim;
+  s.action_low = L.action_low.data();
+  s.action_high = L.action_high.data();
+  s.max_episode_steps = L.max_episode_steps;
+  s.env_id = "ExpPoint";
+  s.seed = seed;
+  s.threads = 1;
+  ASSERT_EQ(a->setup(a, &s), AACHER_OK) << a->last_error(a);
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------------------
+// progress.csv
+
+TEST(Progress, FormatValueReadsBackExactly) {
+  for (double v : {0.0, -0.0, 1.0, 0.1, -1.0 / 3.0, 1e-300, 123456789.123456789, 2.5e17}) {
+    const std::string s = format_value(v);
+    EXPECT_EQ(std::strtod(s.c_str(), nullptr), v) << s;
+  }
+  EXPECT_EQ(format_value(NAN), "nan");
+  EXPECT_EQ(format_value(0.5), "0.5");
+}
+
+TEST(Progress, TimingColumns) {
+  for (const char *c : {"time/epoch_s", "time/total_s", "train/updates_per_s", "env/steps_per_s"})
+    EXPECT_TRUE(is_timing_column(c)) << c;
+  for (const char *c : {"epoch", "test/success_rate", "test/mean_Q", "train/episode", "train/loss"})
+    EXPECT_FALSE(is_timing_column(c)) << c;
+}
+
+TEST(Progress, HeaderFixedByFirstRowAndResumeDropsLaterRows) {
+  const std::string path = work_dir("progress.csv");
+  {
+    ProgressCsv csv;
+    csv.create(path);
+    EXPECT_TRUE(csv.append({{"epoch", 0}, {"a,b", 1.5}}).empty());
+    const auto unknown = csv.append({{"epoch", 1}, {"new", 2}});  // a_b missing, new unknown
+    ASSERT_EQ(unknown.size(), 1u);
+    EXPECT_EQ(unknown[0], "new");
+    csv.append({{"epoch", 2}, {"a,b", 3}});
+  }
+  {
+    std::ofstream f(path, std::ios::app);
+    f << "3,4";  // a row cut off by a kill
+  }
+  CsvTable t = read_csv(path);
+  ASSERT_EQ(t.header, (std::vector<std::string>{"epoch", "a_b"}));
+  ASSERT_EQ(t.rows.size(), 3u);
+  EXPECT_EQ(t.rows[1], (std::vector<std::string>{"1", ""}));
+
+  ProgressCsv csv;
+  csv.resume(path, 2);
+  csv.append({{"epoch", 2}, {"a,b", 9}});
+  t = read_csv(path);
+  ASSERT_EQ(t.rows.size(), 3u);
+  EXPECT_EQ(t.rows[2], (std::vector<std::string>{"2", "9"}));
+  EXPECT_THROW(ProgressCsv().resume(path, 4), std::runtime_error);
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// host checkpoints
+
+namespace {
+HostState sample_state(int64_t epoch) {
+  HostState s;
+  s.epoch = epoch;
+  s.seed = 42;
+  s.env_id = "ExpPoint";
+  s.agent_id = "ExpLinear";
+  s.obs_dim = 2, s.goal_dim = 2, s.action_dim = 2, s.max_episode_steps = 12;
+  s.episodes_per_cycle = 2, s.cycles = 3;
+  s.config_hash = 0xfeedbeefull;
+  s.train_episodes = 6 * (epoch + 1);
+  s.total_time_s = 1.25;
+  s.agent_file = checkpoint_stem(epoch) + ".agent";
+  return s;
+}
+}  // namespace
+
+TEST(Checkpoint, HostStateRoundTrip) {
+  HostState s = sample_state(3);
+  s.agent_file_size = 77;
+  s.agent_file_hash = 0x0123456789abcdefull;
+  const std::string text = serialize_host_state(s);
+  const HostState r = parse_host_state(text, "x.state");
+  EXPECT_EQ(serialize_host_state(r), text);
+  EXPECT_EQ(r.epoch, 3);
+  EXPECT_EQ(r.env_id, "ExpPoint");
+  EXPECT_EQ(r.agent_file_hash, s.agent_file_hash);
+}
+
+TEST(Checkpoint, CorruptedTruncatedOrForeignStateRefused) {
+  const std::string text = serialize_host_state(sample_state(1));
+  auto message = [](const std::string &t) {
+    try {
+      parse_host_state(t, "bad.state");
+    } catch (const std::runtime_error &e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  std::string flipped = text;
+  flipped[flipped.find("train_episodes ") + 15] ^= 1;
+  EXPECT_NE(message(flipped).find("corrupted (checksum mismatch)"), std::string::npos) << message(flipped);
+  EXPECT_NE(message(text.substr(0, text.size() - 5)).find("truncated"), std::string::npos);
+  EXPECT_NE(message(text.substr(0, text.size() / 2)).find("truncated"), std::string::npos);
+  EXPECT_NE(message("hello\n").find("not an aacher host state"), std::string::npos);
+  std::string v2 = text;
+  v2.replace(v2.find(" 1\n"), 3, " 2\n");
+  const size_t at = v2.rfind("checksum ");
+  v2 = v2.substr(0, at);
+  char sum[32];
+  std::snprintf(sum, sizeof sum, "%016llx", static_cast<unsigned long long>(fnv1a64(v2.data(), v2.size())));
+  v2 += std::string("checksum ") + sum + "\n";
+  EXPECT_NE(message(v2).find("format version 2"), std::string::npos) << message(v2);
+}
+
+TEST(Checkpoint, CommitKeepsTheLastTwoEpochsAndChecksTheAgentFile) {
+  const std::string run = work_dir("run");
+  fs::create_directories(checkpoints_dir(run));
+  for (int64_t e = 0; e < 4; ++e) {
+    std::ofstream(fs::path(checkpoints_dir(run)) / (checkpoint_stem(e) + ".agent")) << "agent state " << e;
+    commit_checkpoint(run, sample_state(e));
+  }
+  std::ofstream(fs::path(checkpoints_dir(run)) / "epoch_0009.agent.tmp") << "left by a kill";
+  std::ofstream(fs::path(checkpoints_dir(run)) / (checkpoint_stem(4) + ".agent")) << "agent state 4";
+  commit_checkpoint(run, sample_state(4));
+  std::set<std::string> names;
+  for (const auto &e : fs::directory_iterator(checkpoints_dir(run))) names.insert(e.path().filename().string());
+  EXPECT_EQ(names, (std::set<std::string>{"epoch_0003.agent", "epoch_0003.state", "epoch_0004.agent",
+                                          "epoch_0004.state", "latest"}));
+  EXPECT_EQ(read_latest(run), "epoch_0004");
+  EXPECT_EQ(load_checkpoint(run, "epoch_0003").epoch, 3);
+  std::ofstream(fs::path(checkpoints_dir(run)) / "epoch_0004.agent") << "agent state 5";  // same size, other bytes
+  try {
+    load_checkpoint(run, "epoch_0004");
+    FAIL() << "a mismatched agent file was accepted";
+  } catch (const std::runtime_error &e) {
+    EXPECT_NE(std::string(e.what()).find("does not match host state"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Checkpoint, ConfigFingerprintIgnoresRunDir) {
+  EXPECT_EQ(config_fingerprint("seed: 1\nrun_dir: a\ntrain:\n  epochs: 2\n"),
+            config_fingerprint("seed: 1\nrun_dir: /x/b\ntrain:\n  epochs: 2\n"));
+  EXPECT_NE(config_fingerprint("seed: 1\nrun_dir: a\n"), config_fingerprint("seed: 2\nrun_dir: a\n"));
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// rollouts
+
+TEST(Rollout, DerivedSeedsAreDistinct) {
+  std::set<uint64_t> seen;
+  for (uint32_t rank = 0; rank < 2; ++rank)
+    for (auto use : {SeedUse::train_episode, SeedUse::test_episode})
+      for (uint64_t e = 0; e < 5; ++e)
+        for (uint64_t c = 0; c < 5; ++c)
+          for (uint64_t i = 0; i < 5; ++i) seen.insert(derive_seed(1, rank, use, e, c, i));
+  EXPECT_EQ(seen.size(), 2u * 2 * 5 * 5 * 5);
+  EXPECT_EQ(derive_seed(1, 0, SeedUse::train_episode, 2, 3, 4), derive_seed(1, 0, SeedUse::train_episode, 2, 3, 4));
+  EXPECT_NE(derive_seed(1, 0, SeedUse::train_episode, 2, 3, 4), derive_seed(2, 0, SeedUse::train_episode, 2, 3, 4));
+}
+
+TEST(Rollout, ThreadPoolRunsEveryIndexOnce) {
+  ThreadPool pool(3);
+  for (uint32_t n : {0u, 1u, 2u, 7u, 100u}) {
+    std::vector<std::atomic<int>> hits(n);
+    for (int rep = 0; rep < 20; ++rep) pool.parallel_for(n, [&](uint32_t i) { hits[i]++; });
+    for (uint32_t i = 0; i < n; ++i) EXPECT_EQ(hits[i].load(), 20) << "n " << n << " i " << i;
+  }
+}
+
+TEST(Rollout, OneOrThreeThreadsGiveIdenticalEpisodes) {
+  std::vector<std::vector<Episode>> results;
+  for (unsigned threads : {1u, 3u}) {
+    auto batch = make_batch("ExpPoint", 5, threads, {{"step_delay_us", 50}});
+    AgentPtr agent;
+    std::string error;
+    agent.a = create<aacher_agent>("ExpLinear", SettingsFor(Plugins::get().desc("ExpLinear")->params, 4, {}), error);
+    ASSERT_TRUE(agent.a) << error;
+    setup_agent(agent.a, batch->layout(), 11);
+    std::vector<uint64_t> seeds = {1, 2, 3, 4, 5};
+    std::vector<Episode> eps;
+    batch->run(*agent.a, seeds, true, true, eps);  // exploring: the agent's noise stream is used too
+    results.push_back(eps);
+  }
+  ASSERT_EQ(results[0].size(), 5u);
+  for (size_t i = 0; i < 5; ++i) {
+    const Episode &a = results[0][i], &b = results[1][i];
+    EXPECT_EQ(a.steps, 12u);
+    EXPECT_EQ(a.steps, b.steps);
+    EXPECT_EQ(a.obs, b.obs);
+    EXPECT_EQ(a.ag, b.ag);
+    EXPECT_EQ(a.g, b.g);
+    EXPECT_EQ(a.u, b.u);
+    EXPECT_EQ(a.reward_sum, b.reward_sum);
+    EXPECT_EQ(a.q_sum, b.q_sum);
+  }
+  EXPECT_NE(results[0][0].obs, results[0][1].obs);  // different seeds, different episodes
+}
+
+TEST(Rollout, EpisodesEndEarlyAndArraysLineUp) {
+  auto batch = make_batch("ExpPoint", 6, 2, {{"terminate_at_success", 1}, {"max_steps", 30}});
+  AgentPtr agent;
+  agent.a = aacher::sdk::detail::wrap_agent(std::make_unique<Oracle>(), &kOracleDesc);
+  setup_agent(agent.a, batch->layout(), 1);
+  std::vector<Episode> eps;
+  batch->run(*agent.a, {10, 11, 12, 13, 14, 15}, false, true, eps);
+  std::set<uint32_t> lengths;
+  for (const Episode &e : eps) {
+    const uint32_t T = e.steps;
+    lengths.insert(T);
+    ASSERT_GT(T, 0u);
+    EXPECT_LT(T, 30u);
+    EXPECT_TRUE(e.success && e.terminated && !e.truncated);
+    ASSERT_EQ(e.obs.size(), (T + 1) * 2u);
+    ASSERT_EQ(e.ag.size(), (T + 1) * 2u);
+    ASSERT_EQ(e.g.size(), T * 2u);
+    ASSERT_EQ(e.u.size(), T * 2u);
+    EXPECT_DOUBLE_EQ(e.q_sum, -double(T));
+    EXPECT_DOUBLE_EQ(e.reward_sum, -double(T - 1));  // -1 per step until the last one reaches the goal
+    for (uint32_t t = 0; t < T; ++t)  // the env's dynamics: obs[t+1] = obs[t] + 0.2 u[t] (inside the walls)
+      for (int k = 0; k < 2; ++k) EXPECT_NEAR(e.obs[(t + 1) * 2 + k], e.obs[t * 2 + k] + 0.2f * e.u[t * 2 + k], 1e-5);
+    EXPECT_LE(std::hypot(e.ag[T * 2] - e.g[(T - 1) * 2], e.ag[T * 2 + 1] - e.g[(T - 1) * 2 + 1]), 0.15f + 1e-6);
+  }
+  EXPECT_GT(lengths.size(), 1u);  // not all the same length: the live set really shrinks
+}
+
+TEST(Rollout, RefusesEnvWithoutGoalExtension) {
+  try {
+    make_batch("ExpPlain", 1, 1);
+    FAIL() << "accepted";
+  } catch (const std::runtime_error &e) {
+    EXPECT_NE(std::string(e.what()).find("'ExpPlain' is not a goal env"), std::string::npos) << e.what();
+  }
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// run_train / run_eval
+
+TEST(Train, ProgressCsvColumnsRowsAndRunFolder) {
+  Experiment x;
+  x.run_dir = work_dir("run");
+  ASSERT_EQ(x.train(), 0);
+  const CsvTable t = progress_of(x.run_dir);
+  const std::vector<std::string> first = {"epoch",      "test/success_rate", "test/mean_Q",
+                                          "test/reward", "train/success_rate", "train/episode"};
+  ASSERT_GE(t.header.size(), first.size() + 4);
+  EXPECT_EQ(std::vector<std::string>(t.header.begin(), t.header.begin() + 6), first);
+  const std::vector<std::string> last = {"time/epoch_s", "time/total_s", "train/updates_per_s", "env/steps_per_s"};
+  EXPECT_EQ(std::vector<std::string>(t.header.end() - 4, t.header.end()), last);
+  for (const char *agent_metric : {"train/loss", "stats/d00", "buffer/transitions", "stats/target_updates"})
+    EXPECT_NE(std::find(t.header.begin(), t.header.end(), agent_metric), t.header.end()) << agent_metric;
+  ASSERT_EQ(t.rows.size(), 3u);
+  for (size_t r = 0; r < 3; ++r) {
+    ASSERT_EQ(t.rows[r].size(), t.header.size());
+    EXPECT_EQ(t.rows[r][0], std::to_string(r));
+    EXPECT_EQ(t.rows[r][column(t, "train/episode")], std::to_string(6 * (r + 1)));  // 3 cycles x 2 episodes
+    EXPECT_EQ(t.rows[r][column(t, "buffer/transitions")], std::to_string(6 * 12 * (r + 1)));
+    EXPECT_EQ(t.rows[r][column(t, "stats/target_updates")], std::to_string(3 * (r + 1)));  // one per cycle
+    const double sr = std::stod(t.rows[r][column(t, "test/success_rate")]);
+    EXPECT_TRUE(sr >= 0 && sr <= 1);
+    const double reward = std::stod(t.rows[r][column(t, "test/reward")]);
+    EXPECT_TRUE(reward >= -12 && reward <= 0) << reward;
+    EXPECT_GT(std::stod(t.rows[r][column(t, "env/steps_per_s")]), 0);
+  }
+  EXPECT_EQ(read_file((fs::path(x.run_dir) / "config.yaml").string()), x.yaml);
+  EXPECT_TRUE(fs::exists(fs::path(x.run_dir) / "log.txt"));
+  EXPECT_EQ(read_latest(x.run_dir), "epoch_0002");
+  EXPECT_TRUE(fs::exists(fs::path(checkpoints_dir(x.run_dir)) / "epoch_0001.agent"));
+  EXPECT_FALSE(fs::exists(fs::path(checkpoints_dir(x.run_dir)) / "epoch_0000.agent"));
+}
+
+TEST(Train, TheLinearAgentLearnsToReach) {
+  Experiment x;
+  x.run_dir = work_dir("run");
+  x.train_set["epochs"] = 4;
+  x.train_set["test_episodes"] = 10;
+  ASSERT_EQ(x.train(), 0);
+  const CsvTable t = progress_of(x.run_dir);
+  EXPECT_NEAR(std::stod(t.rows.back()[column(t, "stats/d00")]), 0.2, 0.02);  // the true dynamics
+  EXPECT_GE(std::stod(t.rows.back()[column(t, "test/success_rate")]), 0.8);
+}
+
+TEST(Train, SameSeedSameCsvOtherSeedOtherCsv) {
+  Experiment a, b, c;
+  a.run_dir = work_dir("a");
+  b.run_dir = work_dir("b");
+  c.run_dir = work_dir("c");
+  c.seed = 8;
+  ASSERT_EQ(a.train(), 0);
+  ASSERT_EQ(b.train(), 0);
+  ASSERT_EQ(c.train(), 0);
+  EXPECT_EQ(reproducible(progress_of(a.run_dir)), reproducible(progress_of(b.run_dir)));
+  EXPECT_NE(reproducible(progress_of(a.run_dir)), reproducible(progress_of(c.run_dir)));
+}
+
+TEST(Train, RolloutThreadsDoNotChangeResults) {
+  Experiment a, b;
+  a.run_dir = work_dir("one_thread");
+  b.run_dir = work_dir("three_threads");
+  for (Experiment *x : {&a, &b}) {
+    x->train_set["episodes_per_cycle"] = 4;
+    x->train_set["test_episodes"] = 6;  // two test batches, the last one partial
+  }
+  b.train_set["rollout_threads"] = 3;
+  ASSERT_EQ(a.train(), 0);
+  ASSERT_EQ(b.train(), 0);
+  EXPECT_EQ(reproducible(progress_of(a.run_dir)), reproducible(progress_of(b.run_dir)));
+}
+
+TEST(Train, ResumeFromAnEarlierCheckpointGivesTheSameCsv) {
+  Experiment whole;
+  whole.run_dir = work_dir("whole");
+  whole.train_set["epochs"] = 4;
+  ASSERT_EQ(whole.train(), 0);
+
+  // The state a kill during epoch 3 leaves: the checkpoint of epoch 2 is the latest, progress.csv has a row
+  // for epoch 3 cut off half way, and epoch 3's agent file was written but not committed.
+  Experiment cut = whole;
+  cut.run_dir = work_dir("cut");
+  fs::copy(whole.run_dir, cut.run_dir, fs::copy_options::recursive);
+  fs::remove(fs::path(checkpoints_dir(cut.run_dir)) / "epoch_0003.state");
+  write_file_atomic((fs::path(checkpoints_dir(cut.run_dir)) / "latest").string(), "epoch_0002\n");
+  const std::string csv = (fs::path(cut.run_dir) / "progress.csv").string();
+  std::string text = read_file(csv);
+  text.resize(text.rfind('\n', text.size() - 2) + 1 + 7);
+  write_file_atomic(csv, text);
+
+  ASSERT_EQ(cut.train(true), 0);
+  EXPECT_EQ(reproducible(progress_of(cut.run_dir)), reproducible(progress_of(whole.run_dir)));
+  EXPECT_EQ(progress_of(cut.run_dir).rows.size(), 4u);
+  EXPECT_EQ(read_latest(cut.run_dir), "epoch_0003");
+
+  // Resuming a complete run does nothing and keeps the CSV.
+  ASSERT_EQ(cut.train(true), 0);
+  EXPECT_EQ(reproducible(progress_of(cut.run_dir)), reproducible(progress_of(whole.run_dir)));
+}
+
+TEST(Train, ResumeRefusesACorruptedOrTruncatedHostState) {
+  Experiment x;
+  x.run_dir = work_dir("run");
+  ASSERT_EQ(x.train(), 0);
+  const std::string state = (fs::path(checkpoints_dir(x.run_dir)) / "epoch_0002.state").string();
+  const std::string good = read_file(state);
+  std::string bad = good;
+  bad[bad.find("train_episodes ") + 15] = '9';
+  write_file_atomic(state, bad);
+  std::string err;
+  EXPECT_EQ(capture_stderr([&] { return x.train(true); }, err), 1);
+  EXPECT_NE(err.find("epoch_0002.state' is corrupted (checksum mismatch)"), std::string::npos) << err;
+
+  write_file_atomic(state, good.substr(0, good.size() - 20));
+  EXPECT_EQ(capture_stderr([&] { return x.train(true); }, err), 1);
+  EXPECT_NE(err.find("epoch_0002.state' is truncated"), std::string::npos) << err;
+
+  write_file_atomic(state, good);
+  const std::string agent = (fs::path(checkpoints_dir(x.run_dir)) / "epoch_0002.agent").string();
+  std::string a = read_file(agent);
+  write_file_atomic(agent, a.substr(0, a.size() / 2));
+  EXPECT_EQ(capture_stderr([&] { return x.train(true); }, err), 1);
+  EXPECT_NE(err.find("does not match host state"), std::string::npos) << err;
+  write_file_atomic(agent, a);
+  EXPECT_EQ(x.train(true), 0);  // intact again: accepted (and the run is complete)
+}
+
+TEST(Train, ResumeRefusesAnotherEnvAgentOrSpec) {
+  Experiment x;
+  x.run_dir = work_dir("run");
+  x.train_set["epochs"] = 1;
+  ASSERT_EQ(x.train(), 0);
+  std::string err;
+  Experiment other_agent = x;
+  other_agent.agent_id = "SomeOtherAgent";
+  other_agent.make_agent_id = "ExpLinear";
+  EXPECT_EQ(capture_stderr([&] { return other_agent.train(true); }, err), 1);
+  EXPECT_NE(err.find("written by agent 'ExpLinear', this config uses 'SomeOtherAgent'"), std::string::npos) << err;
+
+  Experiment other_env = x;
+  other_env.env_id = "OtherPoint";
+  other_env.make_env_id = "ExpPoint";
+  EXPECT_EQ(capture_stderr([&] { return other_env.train(true); }, err), 1);
+  EXPECT_NE(err.find("written for env 'ExpPoint', this config uses 'OtherPoint'"), std::string::npos) << err;
+
+  Experiment other_spec = x;
+  other_spec.env_set["max_steps"] = 20;
+  EXPECT_EQ(capture_stderr([&] { return other_spec.train(true); }, err), 1);
+  EXPECT_NE(err.find("the env spec differs"), std::string::npos) << err;
+
+  Experiment other_seed = x;
+  other_seed.seed = 99;
+  EXPECT_EQ(capture_stderr([&] { return other_seed.train(true); }, err), 1);
+  EXPECT_NE(err.find("it used seed 7, this config 99"), std::string::npos) << err;
+}
+
+TEST(Train, RefusesEnvWithoutGoalExtension) {
+  Experiment x;
+  x.run_dir = work_dir("run");
+  x.env_id = "ExpPlain";
+  std::string err;
+  EXPECT_EQ(capture_stderr([&] { return x.train(); }, err), 1);
+  EXPECT_NE(err.find("env 'ExpPlain' is not a goal env"), std::string::npos) << err;
+}
+
+TEST(Eval, RunsTestEpisodesFromACheckpoint) {
+  Experiment x;
+  x.run_dir = work_dir("run");
+  x.train_set["epochs"] = 4;
+  ASSERT_EQ(x.train(), 0);
+  x.train_set["test_episodes"] = 20;
+  for (const std::string &ckpt :
+       {x.run_dir, (fs::path(checkpoints_dir(x.run_dir)) / "epoch_0003.agent").string()}) {
+    testing::internal::CaptureStdout();
+    const int rc = x.eval(ckpt);
+    const std::string out = testing::internal::GetCapturedStdout();
+    ASSERT_EQ(rc, 0) << ckpt;
+    EXPECT_NE(out.find("test/episodes 20\n"), std::string::npos) << out;
+    const size_t at = out.find("test/success_rate ");
+    ASSERT_NE(at, std::string::npos) << out;
+    EXPECT_GE(std::stod(out.substr(at + 18)), 0.8) << out;  // the trained linear agent reaches
+    EXPECT_NE(out.find("test/mean_Q "), std::string::npos);
+    EXPECT_NE(out.find("test/reward "), std::string::npos);
+  }
+  std::string err;
+  EXPECT_EQ(capture_stderr([&] { return x.eval(x.run_dir + "/nothing_here"); }, err), 1);
+  EXPECT_NE(err.find("does not exist"), std::string::npos) << err;
+  Experiment other = x;
+  other.env_set["max_steps"] = 20;  // another env shape: the agent itself refuses the file
+  EXPECT_EQ(capture_stderr([&] { return other.eval(x.run_dir); }, err), 1);
+  EXPECT_NE(err.find("other shapes"), std::string::npos) << err;
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// `aacher train`, killed with SIGKILL mid-epoch, then `aacher train --resume`
+
+namespace {
+
+#ifdef EXP_AACHER_BIN
+pid_t spawn_aacher(const std::vector<std::string> &args, const std::string &log) {
+  std::vector<std::string> argv_s = {EXP_AACHER_BIN};
+  argv_s.insert(argv_s.end(), args.begin(), args.end());
+  std::vector<char *> argv;
+  for (auto &s : argv_s) argv.push_back(s.data());
+  argv.push_back(nullptr);
+  std::vector<std::string> env_s = {"AACHER_PLUGIN_PATH=" + fs::path(EXP_TEST_PLUGIN).parent_path().string()};
+  for (char **e = environ; *e; ++e)
+    if (std::string(*e).rfind("AACHER_PLUGIN_PATH=", 0) != 0) env_s.push_back(*e);
+  std::vector<char *> envp;
+  for (auto &s : env_s) envp.push_back(s.data());
+  envp.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+  posix_spawn_file_actions_adddup2(&fa, 1, 2);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), envp.data());
+  posix_spawn_file_actions_destroy(&fa);
+  return rc == 0 ? pid : -1;
+}
+
+int wait_exit(pid_t pid) {
+  int status = 0;
+  if (waitpid(pid, &status, 0) != pid) return -1;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+#endif
+
+}  // namespace
+
+TEST(Cli, SigkillMidEpochThenResumeGivesTheSameCsv) {
+#ifndef EXP_AACHER_BIN
+  GTEST_SKIP() << "the aacher binary is not built in this tree";
+#else
+  const std::string dir = work_dir("cli");
+  fs::create_directories(dir);
+  // About 0.3 s per epoch: 4 cycles x 12 steps x 2 envs x 2 ms + 4 x 4 batches x 5 ms + test episodes.
+  const std::string config = (fs::path(dir) / "exp.yaml").string();
+  std::ofstream(config) << "seed: 5\n"
+                           "env:\n  id: ExpPoint\n  step_delay_us: 2000\n"
+                           "agent:\n  id: ExpLinear\n  train_sleep_us: 5000\n"
+                           "train:\n  epochs: 5\n  cycles: 4\n  episodes_per_cycle: 2\n  batches_per_cycle: 4\n"
+                           "  test_episodes: 2\n";
+  const std::string whole = (fs::path(dir) / "whole").string(), killed = (fs::path(dir) / "killed").string();
+  const std::string log = (fs::path(dir) / "aacher.log").string();
+  auto log_text = [&] { return read_file(log); };
+
+  pid_t pid = spawn_aacher({"train", config, "--run-dir", whole}, log);
+  ASSERT_GT(pid, 0);
+  ASSERT_EQ(wait_exit(pid), 0) << log_text();
+  ASSERT_EQ(progress_of(whole).rows.size(), 5u);
+
+  pid = spawn_aacher({"train", config, "--run-dir", killed}, log);
+  ASSERT_GT(pid, 0);
+  // Wait for epoch 1's row, then kill a little later: inside epoch 2.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  const std::string csv = (fs::path(killed) / "progress.csv").string();
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (fs::exists(csv) && read_csv(csv).rows.size() >= 2) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(120));
+  kill(pid, SIGKILL);
+  ASSERT_EQ(wait_exit(pid), 128 + SIGKILL) << log_text();
+  const size_t rows_at_kill = read_csv(csv).rows.size();
+  ASSERT_GE(rows_at_kill, 2u);
+  ASSERT_LT(rows_at_kill, 5u) << "the run finished before the kill";
+
+  pid = spawn_aacher({"train", "--resume", killed}, log);
+  ASSERT_GT(pid, 0);
+  ASSERT_EQ(wait_exit(pid), 0) << log_text();
+  EXPECT_EQ(reproducible(progress_of(killed)), reproducible(progress_of(whole))) << log_text();
+  EXPECT_EQ(progress_of(killed).rows.size(), 5u);
+
+  // eval through the CLI on the finished run
+  pid = spawn_aacher({"eval", config, "--checkpoint", killed}, log);
+  ASSERT_GT(pid, 0);
+  EXPECT_EQ(wait_exit(pid), 0) << log_text();
+  EXPECT_NE(log_text().find("test/success_rate "), std::string::npos);
+#endif
+}

@@ -1,0 +1,407 @@
+// bullet_fetch: shapes, sampling ranges, rewards, determinism, scripted policies that solve each task, and a
+// random policy that rarely does. The plugin is loaded with dlopen + its entry symbol.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <random>
+
+#include "fetch_plugin.hpp"
+
+using fetch_test::Env;
+using fetch_test::towards;
+using V3 = std::array<float, 3>;
+
+namespace {
+
+const char *const kTasks[] = {"FetchReach", "FetchPush", "FetchSlide", "FetchPickAndPlace"};
+constexpr float kTable = 0.4f;  // table top height
+
+float dist(const V3 &a, const V3 &b) {
+  return std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
+}
+float dist_xy(const V3 &a, const V3 &b) { return std::hypot(a[0] - b[0], a[1] - b[1]); }
+V3 goal_of(const Env &e) { return {e.desired()[0], e.desired()[1], e.desired()[2]}; }
+
+// Runs `policy(env, t)` for one episode from `seed`; returns whether the last step succeeded.
+template <class Policy>
+bool run_episode(Env &env, uint64_t seed, Policy &&policy) {
+  env.reset(seed);
+  aacher_step_result r{};
+  const bool trace = std::getenv("FETCH_TRACE") != nullptr;  // prints the episode, for tuning policies
+  for (int t = 0; t < 50; ++t) {
+    const std::array<float, 4> a = policy(env, t);
+    r = env.step(a);
+    if (trace)
+      std::printf("seed %d t %2d a %5.2f %5.2f %5.2f %5.2f grip %.3f %.3f %.3f obj %.3f %.3f %.3f goal %.3f %.3f %.3f fingers %.3f %.3f\n",
+                  int(seed), t, a[0], a[1], a[2], a[3], env.grip()[0], env.grip()[1], env.grip()[2], env.achieved()[0],
+                  env.achieved()[1], env.achieved()[2], env.desired()[0], env.desired()[1], env.desired()[2],
+                  env.obs().size() > 10 ? env.obs()[9] : env.obs()[3], env.obs().size() > 10 ? env.obs()[10] : env.obs()[4]);
+  }
+  return r.success != 0;
+}
+
+// Push: go behind the box (seen from the goal) at a safe height, lower, then push it towards the goal.
+std::array<float, 4> push_policy(const Env &env, int) {
+  const V3 grip = env.grip(), box = env.object(), goal = goal_of(env);
+  float dx = goal[0] - box[0], dy = goal[1] - box[1];
+  const float d = std::hypot(dx, dy);
+  dx /= std::max(d, 1e-6f);
+  dy /= std::max(d, 1e-6f);
+  const float back = 0.045f;  // box half-size + finger half-width + a little
+  const V3 behind{box[0] - back * dx, box[1] - back * dy, box[2]};
+  if (dist_xy(grip, behind) > 0.015f) {
+    // Not lined up: travel above the box, then come down behind it.
+    const bool above = grip[2] > box[2] + 0.05f;
+    const V3 hover{behind[0], behind[1], box[2] + 0.07f};
+    if (!above && dist_xy(grip, behind) > 0.03f) return towards(grip, {grip[0], grip[1], hover[2]}, -1);
+    return towards(grip, dist_xy(grip, behind) > 0.015f && !above ? behind : hover, -1);
+  }
+  if (grip[2] > box[2] + 0.01f) return towards(grip, behind, -1);
+  // Lined up and low: push so that the box centre ends on the goal.
+  const V3 push_to{goal[0] - back * dx, goal[1] - back * dy, box[2]};
+  return towards(grip, push_to, -1, 6.0f);
+}
+
+// PickAndPlace: open, go above the box, lower around it, close, then carry it to the goal.
+struct PickPolicy {
+  int closing = -1;  // step at which the fingers started closing, -1 before
+  std::array<float, 4> operator()(const Env &env, int t) {
+    const V3 grip = env.grip(), box = env.object(), goal = goal_of(env);
+    const bool held = closing >= 0 && t - closing >= 4;
+    if (closing < 0) {
+      const V3 above{box[0], box[1], box[2] + 0.08f};
+      if (dist_xy(grip, box) > 0.01f) return towards(grip, grip[2] < box[2] + 0.06f ? V3{grip[0], grip[1], above[2]} : above, 1);
+      if (grip[2] - box[2] > 0.005f) return towards(grip, box, 1);
+      closing = t;
+    }
+    if (!held) return towards(grip, box, -1);
+    return towards(grip, goal, -1);
+  }
+};
+
+// Slide: line up behind the puck on the far side from the goal, then strike it with the speed that makes it
+// stop near the goal (friction 0.1: v = sqrt(2 mu g d)) and stop the gripper.
+struct SlidePolicy {
+  bool striking = false;
+  float dir[2] = {0, 0}, speed = 0;
+  V3 from{};
+  std::array<float, 4> operator()(const Env &env, int) {
+    const V3 grip = env.grip(), puck = env.object(), goal = goal_of(env);
+    if (striking) {
+      // Keep the speed until the gripper has pushed the puck 3 cm, then stop and let it slide.
+      const float travelled = (grip[0] - from[0]) * dir[0] + (grip[1] - from[1]) * dir[1];
+      if (travelled < 0.1f - 0.04f + 0.03f) return {speed * dir[0], speed * dir[1], 0, -1};
+      return {0, 0, 0, -1};
+    }
+    float dx = goal[0] - puck[0], dy = goal[1] - puck[1];
+    const float d = std::hypot(dx, dy);
+    dx /= d;
+    dy /= d;
+    const float run = 0.1f;
+    const V3 start{puck[0] - run * dx, puck[1] - run * dy, puck[2] + 0.01f};
+    if (dist(grip, start) > 0.008f) {
+      if (dist_xy(grip, start) > 0.02f && grip[2] < puck[2] + 0.05f) return towards(grip, {grip[0], grip[1], puck[2] + 0.06f}, -1);
+      if (dist_xy(grip, start) > 0.02f) return towards(grip, {start[0], start[1], puck[2] + 0.06f}, -1);
+      return towards(grip, start, -1);
+    }
+    // Strike at the speed that stops the puck at the goal under friction 0.1: v = sqrt(2 mu g d); the
+    // gripper's speed is |a| * 0.05 m / 0.04 s.
+    const float v = std::sqrt(2.0f * 0.1f * 9.81f * d);
+    speed = std::min(1.0f, v * 0.04f / 0.05f);
+    dir[0] = dx;
+    dir[1] = dy;
+    from = grip;
+    striking = true;
+    return {speed * dx, speed * dy, 0, -1};
+  }
+};
+
+}  // namespace
+
+TEST(Plugin, ListsFourTasksWithSettings) {
+  const aacher_factory &f = fetch_test::factory();
+  ASSERT_EQ(f.count(&f), 4u);
+  for (const char *id : kTasks) {
+    const aacher_descriptor *d = fetch_test::descriptor(id);
+    ASSERT_NE(d, nullptr) << id;
+    EXPECT_STREQ(d->kind, AACHER_KIND_ENV);
+    EXPECT_STREQ(d->interface_id, AACHER_ENV_INTERFACE);
+    ASSERT_EQ(d->param_count, 3u);
+    EXPECT_STREQ(d->params[0].key, "reward_type");
+    EXPECT_STREQ(d->params[0].default_value.s, "sparse");
+    EXPECT_STREQ(d->params[1].key, "distance_threshold");
+    EXPECT_DOUBLE_EQ(d->params[1].default_value.f, 0.05);
+    EXPECT_STREQ(d->params[2].key, "urdf");
+    EXPECT_EQ(d->flags & AACHER_FLAG_NONDETERMINISTIC, 0u);
+  }
+}
+
+TEST(Plugin, RefusesABadUrdf) {
+  try {
+    Env env("FetchPush", {{"urdf", "/nonexistent/fetch.urdf"}});
+    FAIL() << "created with a missing URDF";
+  } catch (const std::runtime_error &e) {
+    EXPECT_NE(std::string(e.what()).find("urdf"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/fetch.urdf"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Spec, ShapesPerTask) {
+  for (const char *id : kTasks) {
+    Env env(id);
+    const aacher_env_spec &s = env.spec();
+    ASSERT_EQ(s.observation_count, 3u) << id;
+    EXPECT_STREQ(s.observations[0].name, "observation");
+    EXPECT_STREQ(s.observations[1].name, "achieved_goal");
+    EXPECT_STREQ(s.observations[2].name, "desired_goal");
+    EXPECT_EQ(s.observations[0].shape[0], std::string(id) == "FetchReach" ? 10 : 25) << id;
+    EXPECT_EQ(s.observations[1].shape[0], 3);
+    EXPECT_EQ(s.observations[2].shape[0], 3);
+    EXPECT_EQ(s.action.rank, 1u);
+    EXPECT_EQ(s.action.shape[0], 4);
+    for (int k = 0; k < 4; ++k) {
+      EXPECT_EQ(s.action.low[k], -1.0f);
+      EXPECT_EQ(s.action.high[k], 1.0f);
+    }
+    EXPECT_EQ(s.max_episode_steps, 50u);
+    const auto *g = static_cast<const aacher_goal_env *>(env.raw()->get_extension(env.raw(), AACHER_GOAL_ENV_EXTENSION));
+    ASSERT_NE(g, nullptr);
+    EXPECT_EQ(g->observation_index, 0u);
+    EXPECT_EQ(g->achieved_goal_index, 1u);
+    EXPECT_EQ(g->desired_goal_index, 2u);
+    EXPECT_EQ(env.raw()->get_extension(env.raw(), "no.such/1"), nullptr);
+    aacher_goal_reward *r = g->create_reward(env.raw());
+    ASSERT_NE(r, nullptr);
+    EXPECT_EQ(r->goal_dim, 3u);
+    r->destroy(r);
+  }
+}
+
+TEST(Spec, ObservationLayout) {
+  Env env("FetchPush");
+  env.reset(3);
+  const auto &o = env.obs();
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_FLOAT_EQ(o[3 + k], env.achieved()[k]);          // object_pos is the achieved goal
+    EXPECT_NEAR(o[6 + k], o[3 + k] - o[k], 1e-6);          // object_rel_pos
+  }
+  EXPECT_NEAR(o[9], 0.0f, 1e-4);  // fingers closed
+  EXPECT_NEAR(o[10], 0.0f, 1e-4);
+  for (int k = 11; k < 25; ++k) EXPECT_NEAR(o[k], 0.0f, 1e-3) << k;  // at rest, upright
+  EXPECT_NEAR(o[5], kTable + 0.025f, 1e-5);
+  Env reach("FetchReach");
+  reach.reset(3);
+  for (int k = 0; k < 3; ++k) EXPECT_FLOAT_EQ(reach.obs()[k], reach.achieved()[k]);  // grip_pos is the achieved goal
+}
+
+TEST(Sampling, RangesAndOffsets) {
+  const V3 init{1.34f, 0.75f, 0.58f};
+  for (const char *id : kTasks) {
+    Env env(id);
+    const std::string task = id;
+    const bool slide = task == "FetchSlide";
+    const float obj_range = slide ? 0.1f : 0.15f, target_range = slide ? 0.3f : 0.15f;
+    const float offset_x = slide ? 0.4f : 0.0f;
+    const float height = slide ? kTable + 0.02f : kTable + 0.025f;
+    int in_air = 0, n = 200;
+    for (int s = 0; s < n; ++s) {
+      env.reset(static_cast<uint64_t>(s));
+      const V3 grip = env.grip(), goal = goal_of(env);
+      const V3 start = slide ? V3{1.34f, 0.75f, 0.44f} : init;
+      EXPECT_LT(dist(grip, start), 2e-3) << id;
+      if (task == "FetchReach") {
+        for (int k = 0; k < 3; ++k) EXPECT_LE(std::fabs(goal[k] - start[k]), target_range + 1e-3) << id << " seed " << s;
+        continue;
+      }
+      const V3 obj = env.object();
+      EXPECT_GE(dist_xy(obj, grip), 0.1f - 1e-3) << id << " seed " << s;
+      EXPECT_LE(std::fabs(obj[0] - start[0]), obj_range + 1e-3);
+      EXPECT_LE(std::fabs(obj[1] - start[1]), obj_range + 1e-3);
+      EXPECT_NEAR(obj[2], height, 1e-4);
+      EXPECT_LE(std::fabs(goal[0] - start[0] - offset_x), target_range + 1e-3) << id;
+      EXPECT_LE(std::fabs(goal[1] - start[1]), target_range + 1e-3) << id;
+      if (goal[2] > height + 1e-5) {
+        ++in_air;
+        EXPECT_LE(goal[2], height + 0.45f + 1e-5);
+      } else {
+        EXPECT_NEAR(goal[2], height, 1e-5);
+      }
+    }
+    if (task == "FetchPickAndPlace") {
+      EXPECT_GT(in_air, n / 2 - 30);
+      EXPECT_LT(in_air, n / 2 + 30);
+    } else if (task != "FetchReach") {
+      EXPECT_EQ(in_air, 0) << id;
+    }
+  }
+}
+
+TEST(Episode, TruncatedAtFiftyNeverTerminated) {
+  Env env("FetchPush");
+  env.reset(1);
+  for (int t = 0; t < 50; ++t) {
+    const aacher_step_result r = env.step({0.3f, -0.2f, 0.1f, 0});
+    EXPECT_EQ(r.terminated, 0);
+    EXPECT_EQ(r.truncated, t == 49 ? 1 : 0) << t;
+  }
+  EXPECT_THROW(env.step({0, 0, 0, 0}), std::runtime_error);
+  env.reset(AACHER_SEED_NONE);
+  EXPECT_NO_THROW(env.step({0, 0, 0, 0}));
+}
+
+TEST(Reward, StepRewardEqualsComputeReward) {
+  for (const char *type : {"sparse", "dense"}) {
+    for (const char *id : kTasks) {
+      Env env(id, {{"reward_type", type}});
+      const auto *g = static_cast<const aacher_goal_env *>(env.raw()->get_extension(env.raw(), AACHER_GOAL_ENV_EXTENSION));
+      aacher_goal_reward *rw = g->create_reward(env.raw());
+      std::mt19937 rng(7);
+      std::uniform_real_distribution<float> u(-1, 1);
+      for (uint64_t ep = 0; ep < 2; ++ep) {
+        env.reset(ep + 11);
+        for (int t = 0; t < 50; ++t) {
+          const aacher_step_result r = env.step({u(rng), u(rng), u(rng), u(rng)});
+          float want = 0, succ = 0;
+          ASSERT_EQ(rw->compute_reward(rw, 1, env.achieved().data(), env.desired().data(), &want), AACHER_OK);
+          ASSERT_EQ(rw->is_success(rw, 1, env.achieved().data(), env.desired().data(), &succ), AACHER_OK);
+          EXPECT_EQ(r.reward, double(want)) << id << " " << type << " t=" << t;
+          EXPECT_EQ(r.success, succ == 1.0f ? 1 : 0);
+          const float d = env.goal_distance();
+          if (std::string(type) == "sparse")
+            EXPECT_EQ(want, d > 0.05f ? -1.0f : 0.0f);
+          else
+            EXPECT_NEAR(want, -d, 1e-6);
+        }
+      }
+      rw->destroy(rw);
+    }
+  }
+}
+
+TEST(Reward, DetachedRewardOutlivesInstanceAndIsVectorised) {
+  aacher_goal_reward *rw = nullptr;
+  {
+    Env env("FetchPush", {{"distance_threshold", "0.1"}});
+    const auto *g = static_cast<const aacher_goal_env *>(env.raw()->get_extension(env.raw(), AACHER_GOAL_ENV_EXTENSION));
+    rw = g->create_reward(env.raw());
+  }
+  const float a[9] = {0, 0, 0, 1, 1, 1, 0, 0, 0};
+  const float d[9] = {0.05f, 0, 0, 1, 1, 1.2f, 0, 0.099f, 0};
+  float r[3], s[3];
+  ASSERT_EQ(rw->compute_reward(rw, 3, a, d, r), AACHER_OK);
+  ASSERT_EQ(rw->is_success(rw, 3, a, d, s), AACHER_OK);
+  EXPECT_EQ(r[0], 0.0f);
+  EXPECT_EQ(r[1], -1.0f);
+  EXPECT_EQ(r[2], 0.0f);
+  EXPECT_EQ(s[0], 1.0f);
+  EXPECT_EQ(s[1], 0.0f);
+  EXPECT_EQ(s[2], 1.0f);
+  rw->destroy(rw);
+}
+
+// Same seed => the same episode bit for bit: after other episodes on the same instance, and on another instance.
+TEST(Determinism, SeededEpisodesAreBitIdentical) {
+  for (const char *id : kTasks) {
+    auto record = [&](Env &env, uint64_t seed) {
+      std::vector<float> trace;
+      std::mt19937 rng(123);
+      std::uniform_real_distribution<float> u(-1, 1);
+      env.reset(seed);
+      for (int t = 0; t <= 50; ++t) {
+        trace.insert(trace.end(), env.obs().begin(), env.obs().end());
+        trace.insert(trace.end(), env.achieved().begin(), env.achieved().end());
+        trace.insert(trace.end(), env.desired().begin(), env.desired().end());
+        if (t < 50) trace.push_back(static_cast<float>(env.step({u(rng), u(rng), u(rng), u(rng)}).reward));
+      }
+      return trace;
+    };
+    Env a(id), b(id);
+    const std::vector<float> first = record(a, 42);
+    const std::vector<float> other = record(a, 43);
+    const std::vector<float> again = record(a, 42);
+    ASSERT_EQ(first.size(), again.size());
+    EXPECT_EQ(std::memcmp(first.data(), again.data(), first.size() * sizeof(float)), 0) << id << ": same instance";
+    record(b, 7);
+    const std::vector<float> twin = record(b, 42);
+    EXPECT_EQ(std::memcmp(first.data(), twin.data(), first.size() * sizeof(float)), 0) << id << ": two instances";
+    EXPECT_NE(std::memcmp(first.data(), other.data(), first.size() * sizeof(float)), 0) << id << ": seeds differ";
+  }
+}
+
+// The arm reaches the corners of the goal region, with the gripper pointing down.
+TEST(Workspace, GripperReachesTheGoalRegion) {
+  Env env("FetchReach");
+  int worst_seed = -1;
+  float worst = 0;
+  for (float x : {1.19f, 1.49f})
+    for (float y : {0.6f, 0.9f})
+      for (float z : {0.425f, 0.875f}) {
+        env.reset(1);
+        for (int t = 0; t < 30; ++t) env.step(towards(env.grip(), {x, y, z}, -1));
+        const float e = dist(env.grip(), {x, y, z});
+        if (e > worst) worst = e, worst_seed = static_cast<int>(x * 100 + y * 10 + z);
+      }
+  EXPECT_LT(worst, 0.01f) << "corner " << worst_seed;
+}
+
+TEST(Scripted, ReachSucceeds) {
+  Env env("FetchReach");
+  int ok = 0;
+  for (uint64_t s = 0; s < 10; ++s) ok += run_episode(env, s, [](const Env &e, int) { return towards(e.grip(), goal_of(e), -1); });
+  EXPECT_EQ(ok, 10);
+}
+
+TEST(Scripted, PushSucceeds) {
+  Env env("FetchPush");
+  int ok = 0;
+  for (uint64_t s = 0; s < 10; ++s) ok += run_episode(env, s, push_policy);
+  EXPECT_GE(ok, 8) << ok << "/10";
+}
+
+TEST(Scripted, PickAndPlaceSucceedsInAir) {
+  Env env("FetchPickAndPlace");
+  int ok = 0, in_air = 0;
+  for (uint64_t s = 0; s < 12; ++s) {
+    PickPolicy p;
+    const bool success = run_episode(env, s, std::ref(p));
+    ok += success;
+    if (env.desired()[2] > kTable + 0.06f) {
+      ++in_air;
+      EXPECT_GT(env.object()[2], kTable + 0.05f) << "seed " << s << ": box not lifted";
+    }
+  }
+  EXPECT_GE(in_air, 3);
+  EXPECT_GE(ok, 10) << ok << "/12";
+}
+
+TEST(Scripted, SlideSucceedsOnAFractionOfSeeds) {
+  Env env("FetchSlide");
+  int ok = 0, moved = 0;
+  const int n = 20;
+  for (uint64_t s = 0; s < n; ++s) {
+    env.reset(s);
+    const V3 start = env.object();
+    SlidePolicy p;
+    ok += run_episode(env, s, std::ref(p));
+    moved += dist_xy(env.object(), start) > 0.2f;
+  }
+  EXPECT_GE(moved, n * 3 / 4) << "the puck should really slide";
+  EXPECT_GE(ok, n / 4) << ok << "/" << n;
+  std::printf("scripted slide success %d/%d, puck slid > 0.2 m in %d\n", ok, n, moved);
+}
+
+TEST(Random, RarelySucceeds) {
+  for (const char *id : {"FetchPush", "FetchSlide", "FetchPickAndPlace"}) {
+    Env env(id);
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<float> u(-1, 1);
+    int ok = 0;
+    for (uint64_t s = 0; s < 20; ++s) ok += run_episode(env, 100 + s, [&](const Env &, int) {
+      return std::array<float, 4>{u(rng), u(rng), u(rng), u(rng)};
+    });
+    EXPECT_LE(ok, 4) << id << ": random success " << ok << "/20";
+  }
+}

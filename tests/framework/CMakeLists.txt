@@ -1,0 +1,39 @@
+# Tests of the host (framework/): loading and refusal, config resolution and errors, the CLI.
+# The test plugins go to their own folder, never to <build>/plugins, so normal `aacher plugins` does not see them.
+set(FW_TEST_PLUGIN_DIR ${CMAKE_CURRENT_BINARY_DIR}/test_plugins)
+
+# aacher_add_plugin reads this variable, which sdk/ sets in its own directory scope only (reported to the lead).
+if(NOT _AACHER_SDK_FUNCTIONS_DIR)
+  set(_AACHER_SDK_FUNCTIONS_DIR ${PROJECT_SOURCE_DIR}/sdk/cmake)
+endif()
+
+aacher_add_plugin(test_good plugins/good_plugin.cpp)
+aacher_add_plugin(test_good_copy plugins/good_plugin.cpp)  # same ids again: the first found wins
+aacher_add_plugin(test_broken plugins/broken_plugin.cpp)
+aacher_add_plugin(test_wrong_abi plugins/c_entries.c)
+target_compile_definitions(test_wrong_abi PRIVATE TEST_VARIANT=1)
+aacher_add_plugin(test_init_fails plugins/c_entries.c)
+target_compile_definitions(test_init_fails PRIVATE TEST_VARIANT=2)
+aacher_add_plugin(test_bad_default plugins/c_entries.c)
+target_compile_definitions(test_bad_default PRIVATE TEST_VARIANT=3)
+add_library(test_no_entry MODULE plugins/no_entry.c)  # a plain library: no entry symbol
+set_target_properties(test_no_entry PROPERTIES PREFIX "")
+
+set(FW_TEST_PLUGINS test_good test_good_copy test_broken test_wrong_abi test_init_fails test_bad_default test_no_entry)
+set_target_properties(${FW_TEST_PLUGINS} PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${FW_TEST_PLUGIN_DIR})
+
+add_executable(test_framework test_plugin_host.cpp test_config.cpp test_cli.cpp)
+target_link_libraries(test_framework PRIVATE aacher_host GTest::gtest_main)
+add_dependencies(test_framework aacher ${FW_TEST_PLUGINS})
+target_compile_definitions(test_framework PRIVATE
+  FW_TEST_PLUGIN_DIR="${FW_TEST_PLUGIN_DIR}"
+  FW_AACHER_BIN="$<TARGET_FILE:aacher>"
+  FW_GOOD="$<TARGET_FILE:test_good>"
+  FW_GOOD_COPY="$<TARGET_FILE:test_good_copy>"
+  FW_BROKEN="$<TARGET_FILE:test_broken>"
+  FW_WRONG_ABI="$<TARGET_FILE:test_wrong_abi>"
+  FW_INIT_FAILS="$<TARGET_FILE:test_init_fails>"
+  FW_BAD_DEFAULT="$<TARGET_FILE:test_bad_default>"
+  FW_NO_ENTRY="$<TARGET_FILE:test_no_entry>"
+  FW_TMP_DIR="${CMAKE_CURRENT_BINARY_DIR}/tmp")
+gtest_discover_tests(test_framework TEST_PREFIX "framework." DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)

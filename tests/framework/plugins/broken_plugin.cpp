@@ -1,0 +1,84 @@
+// Test fixture: envs that break the conformance rules, for `aacher check-plugin`.
+//   BrokenReward: step() reports a reward that differs from compute_reward().
+//   BrokenSeed:   reset() ignores its seed (draws the goal from a counter that keeps running).
+#include <cmath>
+
+#include "aacher/plugin.hpp"
+
+namespace {
+
+using namespace aacher::sdk;
+
+struct Reward : GoalReward {
+  uint32_t goal_dim() const override { return 1; }
+  void compute_reward(uint32_t n, const float *a, const float *d, float *r) const override {
+    for (uint32_t k = 0; k < n; ++k) r[k] = -(std::fabs(a[k] - d[k]) > 0.1f ? 1.f : 0.f);
+  }
+  void is_success(uint32_t n, const float *a, const float *d, float *s) const override {
+    for (uint32_t k = 0; k < n; ++k) s[k] = std::fabs(a[k] - d[k]) <= 0.1f ? 1.f : 0.f;
+  }
+};
+
+class Broken : public GoalEnv {
+ public:
+  explicit Broken(bool bad_reward) : bad_reward_(bad_reward) {
+    specs_[0] = {"observation", AACHER_DTYPE_F32, 1, {1}, nullptr, nullptr};
+    specs_[1] = {"achieved_goal", AACHER_DTYPE_F32, 1, {1}, nullptr, nullptr};
+    specs_[2] = {"desired_goal", AACHER_DTYPE_F32, 1, {1}, nullptr, nullptr};
+    spec_.observation_count = 3;
+    spec_.observations = specs_;
+    spec_.action = {"action", AACHER_DTYPE_F32, 1, {1}, &low_, &high_};
+    spec_.max_episode_steps = 10;
+  }
+  const aacher_env_spec &spec() const override { return spec_; }
+  Indices goal_indices() const override { return {0, 1, 2}; }
+  std::unique_ptr<GoalReward> make_reward() const override { return std::make_unique<Reward>(); }
+  void reset(uint64_t seed, float *const *obs) override {
+    static int counter = 0;  // the bug: shared state instead of the seed
+    goal_ = bad_reward_ ? static_cast<float>(seed % 7) * 0.1f : static_cast<float>(++counter % 10) * 0.1f;
+    x_ = 0;
+    t_ = 0;
+    write(obs);
+  }
+  void step(const float *a, float *const *obs, aacher_step_result &r) override {
+    if (t_ >= spec_.max_episode_steps) throw Error(AACHER_INVALID_ARGUMENT, "episode over");
+    x_ += 0.1f * a[0];
+    ++t_;
+    write(obs);
+    float rew = 0, suc = 0;
+    Reward().compute_reward(1, &x_, &goal_, &rew);
+    Reward().is_success(1, &x_, &goal_, &suc);
+    r.reward = bad_reward_ ? rew + 0.5 : rew;  // the bug: a shaped reward HER cannot recompute
+    r.success = suc != 0.f;
+    r.truncated = t_ >= spec_.max_episode_steps;
+  }
+
+ private:
+  void write(float *const *obs) {
+    obs[0][0] = x_;
+    obs[1][0] = x_;
+    obs[2][0] = goal_;
+  }
+  bool bad_reward_;
+  aacher_tensor_spec specs_[3];
+  aacher_env_spec spec_{};
+  float low_ = -1.f, high_ = 1.f;
+  float x_ = 0, goal_ = 0;
+  uint32_t t_ = 0;
+};
+
+const Registry &registry() {
+  static const Registry r = [] {
+    Registry reg;
+    reg.add_env({"BrokenReward", nullptr, nullptr, "0.0.1", "test fixture: reward != compute_reward", nullptr, 0, 0},
+                [](const aacher_host *, const Settings &) { return std::make_unique<Broken>(true); });
+    reg.add_env({"BrokenSeed", nullptr, nullptr, "0.0.1", "test fixture: reset ignores the seed", nullptr, 0, 0},
+                [](const aacher_host *, const Settings &) { return std::make_unique<Broken>(false); });
+    return reg;
+  }();
+  return r;
+}
+
+}  // namespace
+
+AACHER_DEFINE_PLUGIN(registry)

@@ -1,0 +1,152 @@
+// The `aacher` binary: exit codes and messages, run as a user would (popen).
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+using ::testing::HasSubstr;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct CliRun {
+  int code = -1;
+  std::string out;
+};
+
+// Runs `aacher ARGS` with AACHER_PLUGIN_PATH set to `plugin_path`; stderr is merged into out unless with_stderr is false.
+CliRun aacher(const std::string &args, const std::string &plugin_path = FW_GOOD, bool with_stderr = true) {
+  const std::string cmd = "AACHER_PLUGIN_PATH='" + plugin_path + "' '" FW_AACHER_BIN "' " + args +
+                          (with_stderr ? " 2>&1" : " 2>/dev/null");
+  CliRun r;
+  FILE *p = popen(cmd.c_str(), "r");
+  if (!p) return r;
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.out.append(buf, n);
+  const int status = pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::string write_file(const std::string &name, const std::string &text) {
+  fs::create_directories(FW_TMP_DIR);
+  const std::string path = std::string(FW_TMP_DIR) + "/" + name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+}  // namespace
+
+TEST(Cli, VersionHelpAndUsageErrors) {
+  CliRun r = aacher("--version");
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("plugin ABI 1.0.0"));
+  EXPECT_EQ(aacher("").code, 2);                // a subcommand is required
+  EXPECT_EQ(aacher("frobnicate").code, 2);
+  EXPECT_EQ(aacher("train --threads 0 x.yaml").code, 2);
+  EXPECT_EQ(aacher("eval x.yaml").code, 2);     // --checkpoint is required
+  EXPECT_EQ(aacher("train --help").code, 0);
+}
+
+TEST(Cli, PluginsJsonListsLoadedAndRefused) {
+  const std::string path = std::string(FW_GOOD) + ":" + FW_WRONG_ABI + ":" + FW_NO_ENTRY;
+  const CliRun r = aacher("plugins --json", path, false);
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);  // stdout is JSON only; warnings go to stderr
+  const auto &libs = j.at("libraries");
+  ASSERT_GE(libs.size(), 3u);
+  EXPECT_EQ(libs[0].at("path"), FW_GOOD);
+  EXPECT_EQ(libs[0].at("status"), "loaded");
+  const auto &env = libs[0].at("descriptors")[0];
+  EXPECT_EQ(env.at("id"), "TestGoal");
+  EXPECT_EQ(env.at("kind"), "env");
+  EXPECT_EQ(env.at("interface"), "aacher.env/1");
+  EXPECT_EQ(env.at("version"), "1.2.3");
+  EXPECT_EQ(env.at("params")[0].at("key"), "max_steps");
+  EXPECT_EQ(env.at("params")[0].at("default"), 20);
+  EXPECT_EQ(env.at("params")[0].at("max"), 1000.0);
+  EXPECT_EQ(env.at("params")[2].at("choices"), nlohmann::json({"sparse", "dense"}));
+  EXPECT_EQ(libs[1].at("status"), "refused");
+  EXPECT_THAT(libs[1].at("reason").template get<std::string>(), HasSubstr("99.0.0"));
+  EXPECT_EQ(libs[2].at("status"), "refused");
+  EXPECT_THAT(libs[2].at("reason").template get<std::string>(), HasSubstr("aacher_plugin_entry"));
+  // And the refusal is a warning naming the file.
+  EXPECT_THAT(aacher("plugins --json", path).out, HasSubstr(std::string("plugin ") + FW_WRONG_ABI + " refused: built against AACHER ABI 99.0.0"));
+}
+
+TEST(Cli, PluginsText) {
+  const CliRun r = aacher("plugins", FW_GOOD);
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_THAT(r.out, HasSubstr(std::string(FW_GOOD) + ": loaded (ABI 1.0.0)"));
+  EXPECT_THAT(r.out, HasSubstr("env TestGoal 1.2.3: test fixture"));
+  EXPECT_THAT(r.out, HasSubstr("reward_type"));
+  EXPECT_THAT(r.out, HasSubstr("one of: sparse, dense"));
+}
+
+TEST(Cli, CheckPluginPassesGoodAndFailsBrokenWithReason) {
+  CliRun r = aacher(std::string("check-plugin ") + FW_GOOD);
+  EXPECT_EQ(r.code, 0) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("PASS load\n"));
+  EXPECT_THAT(r.out, HasSubstr("PASS TestGoal/determinism\n"));
+  EXPECT_THAT(r.out, HasSubstr("PASS TestGoal/reward_matches_compute_reward\n"));
+  EXPECT_THAT(r.out, HasSubstr("PASS TestGoal/reward_outlives_env\n"));
+  EXPECT_THAT(r.out, HasSubstr("PASS TestAgent/create_destroy_x50\n"));
+  EXPECT_THAT(r.out, Not(HasSubstr("FAIL")));
+
+  r = aacher(std::string("check-plugin ") + FW_BROKEN);
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("FAIL BrokenReward/reward_matches_compute_reward: episode 0 step 1: step() reward"));
+  EXPECT_THAT(r.out, HasSubstr("PASS BrokenReward/determinism\n"));
+  EXPECT_THAT(r.out, HasSubstr("FAIL BrokenSeed/determinism: two episodes from reset(seed="));
+  EXPECT_THAT(r.out, HasSubstr("PASS BrokenSeed/reward_matches_compute_reward\n"));
+
+  r = aacher(std::string("check-plugin --id BrokenSeed ") + FW_BROKEN);
+  EXPECT_EQ(r.code, 1);
+  EXPECT_THAT(r.out, Not(HasSubstr("BrokenReward/")));
+
+  r = aacher(std::string("check-plugin ") + FW_WRONG_ABI);
+  EXPECT_EQ(r.code, 1);
+  EXPECT_THAT(r.out, HasSubstr("FAIL load: "));
+  EXPECT_THAT(r.out, HasSubstr("99.0.0"));
+
+  EXPECT_EQ(aacher("check-plugin /no/such.so").code, 2);
+}
+
+TEST(Cli, TrainConfigErrorsExitTwoWithOneLine) {
+  const std::string cfg = write_file("cli_bad.yaml", "env:\n  id: TestGoal\nagent:\n  id: TestAgent\n  actrs: 2\n");
+  CliRun r = aacher("train " + cfg);
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("aacher: error: " + cfg + ":5: agent.actrs: unknown key 'actrs'"));
+  r = aacher("train " + cfg + " --set agent.actors=x");
+  EXPECT_EQ(r.code, 2);
+  const std::string good = write_file("cli_good.yaml", "env:\n  id: TestGoal\nagent:\n  id: TestAgent\n");
+  r = aacher("train " + good + " --set agent.actors=0");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.out, HasSubstr("aacher: error: --set agent.actors: value 0 is out of range: allowed [1, 64]"));
+  r = aacher("train --set agent.actors=0 " + good);  // CONFIG after a --set is still the positional
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.out, HasSubstr("aacher: error: --set agent.actors: value 0 is out of range"));
+  r = aacher("train /no/such/config.yaml");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.out, HasSubstr("cannot open the config file"));
+  r = aacher("train --resume /no/such/run");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_THAT(r.out, HasSubstr("no such run folder"));
+  r = aacher("eval " + cfg + " --checkpoint x");
+  EXPECT_EQ(r.code, 2);
+}
+
+TEST(Cli, TrainRuntimeFailureCarriesPluginMessage) {
+  const std::string good = write_file("cli_fail.yaml", "env:\n  id: TestGoal\n  fail_create: true\nagent:\n  id: TestAgent\n");
+  const std::string run_dir = std::string(FW_TMP_DIR) + "/cli_fail_run";
+  const CliRun r = aacher("train " + good + " --run-dir " + run_dir + " --set train.epochs=1");
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_THAT(r.out, HasSubstr("TestGoal: create failed on purpose (fail_create: true)"));
+}

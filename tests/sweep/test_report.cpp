@@ -1,0 +1,175 @@
+// `aacher report` on synthetic run folders written here: the aggregates, the Table 1 layout, the plots.
+#include <cstdio>
+#include <cstdlib>
+
+#include <gtest/gtest.h>
+
+#include "config.hpp"
+#include "report.hpp"
+#include "sweep_test_util.hpp"
+
+using namespace aacher::host;
+using namespace sweep_test;
+
+namespace {
+
+struct Synthetic {
+  std::string env_id, env, agent_yaml, setting;
+};
+const Synthetic kCells[] = {
+    {"FetchPush", "Push", "  id: ddpg_her\n", "DDPG+HER"},
+    {"FetchPush", "Push", "  id: aacher\n  ensemble: A10C10\n", "A10C10"},
+    {"AuboReach", "AuboReach", "  id: ddpg_her\n", "DDPG+HER"},
+    {"AuboReach", "AuboReach", "  id: aacher\n  actors: 3\n  critics: 1\n  ensemble: \"\"\n", "A3C1"},
+    {"AuboReach", "AuboReach", "  id: aacher\n  ensemble: A10C10\n", "A10C10"},
+};
+
+// A deterministic value with all 17 digits in use, so the CSV round trip is tested too.
+double value(uint64_t &state, double lo, double hi) {
+  state = state * 6364136223846793005ull + 1442695040888963407ull;
+  return lo + (hi - lo) * double(state >> 11) / double(1ull << 53);
+}
+
+// Writes 3 seeds x 4 epochs per cell (AuboReach A10C10 seed 3 stops after 3 epochs); returns the files per cell.
+std::map<std::pair<std::string, std::string>, std::vector<std::string>> write_runs(const Scratch &s) {
+  std::map<std::pair<std::string, std::string>, std::vector<std::string>> files;
+  uint64_t state = 42;
+  for (const Synthetic &c : kCells)
+    for (int seed = 1; seed <= 3; ++seed) {
+      const std::string dir = s / ("runs/" + c.env_id + "/" + c.setting + "/seed_" + std::to_string(seed));
+      write(dir + "/config.yaml", "seed: " + std::to_string(seed) + "\nenv:\n  id: " + c.env_id + "\nagent:\n" +
+                                      c.agent_yaml + "train:\n  epochs: 4\n");
+      std::string csv = "epoch,test/success_rate,test/mean_Q,test/reward,train/success_rate,time/total_s\n";
+      const int epochs = c.env == "AuboReach" && c.setting == "A10C10" && seed == 3 ? 3 : 4;
+      for (int e = 0; e < epochs; ++e) {
+        char row[256];
+        const double sr = value(state, 0, 1), q = value(state, -15, 0), r = value(state, -100, -1);
+        std::snprintf(row, sizeof row, "%d,%.17g,%.17g,%.17g,0.5,%d\n", e, sr, q, r, 10 * (e + 1));
+        csv += row;
+      }
+      write(dir + "/progress.csv", csv);
+      files[{c.env, c.setting}].push_back(dir + "/progress.csv");
+    }
+  return files;
+}
+
+// Our cell text for one metric at one epoch, as the test computes it.
+std::string cell(const std::vector<std::string> &files, const std::string &metric, long epoch, int decimals) {
+  std::vector<double> v;
+  for (const std::string &f : files)
+    for (const auto &r : read_rows(f))
+      if (std::stol(r.at("epoch")) == epoch) v.push_back(std::stod(r.at(metric)));
+  const Expected e = expect_stats(v);
+  char buf[128];
+  std::snprintf(buf, sizeof buf, "%.*f \u00b1 %.*f", decimals, e.mean, decimals, e.stderr_);
+  return buf;
+}
+
+class PathGuard {
+ public:
+  PathGuard() : old_(std::getenv("PATH") ? std::getenv("PATH") : "") {}
+  ~PathGuard() { setenv("PATH", old_.c_str(), 1); }
+
+ private:
+  std::string old_;
+};
+
+}  // namespace
+
+TEST(Report, Table1EnvNames) {
+  EXPECT_EQ(table1_env("AuboReach"), "AuboReach");
+  EXPECT_EQ(table1_env("FetchReach"), "Reach");
+  EXPECT_EQ(table1_env("FetchPush-v1"), "Push");
+  EXPECT_EQ(table1_env("FetchSlide"), "Slide");
+  EXPECT_EQ(table1_env("FetchPickAndPlace-v2"), "PickAndPlace");
+  EXPECT_EQ(table1_env("PointMass"), "PointMass");
+  EXPECT_EQ(table1_env("FetchThrow"), "FetchThrow");
+}
+
+TEST(Report, AggregatesTablesAndPlots) {
+  Scratch s;
+  const auto files = write_runs(s);
+  ReportOptions o;
+  o.dir = s / "runs";
+  ::testing::internal::CaptureStdout();
+  ASSERT_EQ(run_report(o), 0);
+  ::testing::internal::GetCapturedStdout();
+
+  check_summary(s / "runs/summary.csv", files);
+
+  const std::string md = read(s / "runs/summary.md");
+  EXPECT_NE(md.find("at epoch 3 (the last epoch every seed of the cell reached)"), std::string::npos) << md;
+  const std::string head = "| Setting | AuboReach | Push |\n|---|---|---|\n";
+  const auto f = [&](const char *env, const char *setting) { return files.at({env, setting}); };
+  const std::string success =
+      "## Success rate (test/success_rate)\n\n" + head + "| DDPG+HER | " +
+      cell(f("AuboReach", "DDPG+HER"), "test/success_rate", 3, 3) + " (1) | " +
+      cell(f("Push", "DDPG+HER"), "test/success_rate", 3, 3) + " (0.13) |\n| A3C1 | " +
+      cell(f("AuboReach", "A3C1"), "test/success_rate", 3, 3) + " | \u2013 |\n| A10C10 | " +
+      cell(f("AuboReach", "A10C10"), "test/success_rate", 2, 3) + " @2 (1) | " +
+      cell(f("Push", "A10C10"), "test/success_rate", 3, 3) + " (0.652) |\n";
+  EXPECT_NE(md.find(success), std::string::npos) << "expected:\n" << success << "\nin:\n" << md;
+  const std::string reward = "| DDPG+HER | " + cell(f("AuboReach", "DDPG+HER"), "test/reward", 3, 2) + " (-69.3) | " +
+                             cell(f("Push", "DDPG+HER"), "test/reward", 3, 2) + " (-89.6) |\n";
+  EXPECT_NE(md.find("## Reward (test/reward)\n\n" + head + reward), std::string::npos) << reward << "\n" << md;
+  const std::string q = "| A10C10 | " + cell(f("AuboReach", "A10C10"), "test/mean_Q", 2, 3) + " @2 (-5.49) | " +
+                        cell(f("Push", "A10C10"), "test/mean_Q", 3, 3) + " (-5.016) |\n";
+  EXPECT_NE(md.find(q), std::string::npos) << q << "\n" << md;
+  EXPECT_NE(md.find("| A10C10 | 3 seeds, 37s | 3 seeds, 40s |"), std::string::npos) << md;
+
+  for (const char *env : {"AuboReach", "Push"}) {
+    check_png(s / ("runs/plot_" + std::string(env) + ".png"));
+    const std::string gp = read(s / ("runs/plot_" + std::string(env) + ".gp"));
+    EXPECT_NE(gp.find("filledcurves"), std::string::npos);
+    EXPECT_NE(gp.find("set output 'plot_" + std::string(env) + ".png'"), std::string::npos);
+    EXPECT_TRUE(fs::exists(s / ("runs/plot_" + std::string(env) + ".dat")));
+  }
+
+  // --epoch 1 --out elsewhere: every cell at epoch 1, nothing marked.
+  o.epoch = 1;
+  o.out_dir = s / "epoch1";
+  o.plots = false;
+  ::testing::internal::CaptureStdout();
+  ASSERT_EQ(run_report(o), 0);
+  ::testing::internal::GetCapturedStdout();
+  const std::string md1 = read(s / "epoch1/summary.md");
+  EXPECT_NE(md1.find("| A10C10 | " + cell(f("AuboReach", "A10C10"), "test/success_rate", 1, 3) + " (1) | "),
+            std::string::npos)
+      << md1;
+  EXPECT_EQ(md1.find(" @"), std::string::npos) << md1;
+  EXPECT_FALSE(fs::exists(s / "epoch1/plot_Push.png"));
+}
+
+TEST(Report, MissingGnuplotNamesThePackage) {
+  Scratch s;
+  write_runs(s);
+  ReportOptions o;
+  o.dir = s / "runs";
+  PathGuard path;
+  setenv("PATH", (s / "empty").c_str(), 1);
+  ::testing::internal::CaptureStdout();
+  try {
+    run_report(o);
+    ADD_FAILURE() << "no error without gnuplot";
+  } catch (const std::runtime_error &e) {
+    EXPECT_NE(std::string(e.what()).find("install the Debian package gnuplot-nox"), std::string::npos) << e.what();
+  }
+  ::testing::internal::GetCapturedStdout();
+  EXPECT_TRUE(fs::exists(s / "runs/summary.csv"));  // the tables come first
+  EXPECT_TRUE(fs::exists(s / "runs/summary.md"));
+}
+
+TEST(Report, BadFolders) {
+  Scratch s;
+  ReportOptions o;
+  o.dir = s / "nothing";
+  EXPECT_THROW(run_report(o), ConfigError);
+  fs::create_directories(s / "empty");
+  o.dir = s / "empty";
+  try {
+    run_report(o);
+    ADD_FAILURE() << "no error for a folder without runs";
+  } catch (const ConfigError &e) {
+    EXPECT_NE(std::string(e.what()).find("no progress.csv under"), std::string::npos) << e.what();
+  }
+}

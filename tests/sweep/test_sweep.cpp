@@ -1,0 +1,308 @@
+// The sweep file loader and the sweep runner, on the fake `aacher` (fake_aacher.sh).
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "config.hpp"
+#include "report.hpp"
+#include "sweep.hpp"
+#include "sweep_test_util.hpp"
+
+using namespace aacher::host;
+using namespace sweep_test;
+
+namespace {
+
+// A sweep file over one dummy base config with the fake binary's knobs.
+std::string sweep_file(const Scratch &s, const std::string &settings, const std::string &seeds, int epochs = 2) {
+  write(s / "base.yaml", "seed: 1\nenv:\n  id: FakeEnv\n");
+  const std::string path = s / "sweep.yaml";
+  write(path, "name: t\nout_dir: " + (s / "out") + "\nbases: [base.yaml]\nset: {train.epochs: " +
+                  std::to_string(epochs) + "}\nsettings:\n" + settings + "seeds: " + seeds + "\n");
+  return path;
+}
+
+SweepOptions options(const std::string &file, int jobs) {
+  SweepOptions o;
+  o.file = file;
+  o.jobs = jobs;
+  o.aacher_binary = SWEEP_FAKE_AACHER;
+  return o;
+}
+
+nlohmann::json sweep_json(const Scratch &s) { return nlohmann::json::parse(read(s / "out/sweep.json")); }
+
+struct LogLine {
+  std::string what, dir;
+  long pid;
+  double t;
+};
+std::vector<LogLine> fake_log(const std::string &path) {
+  std::vector<LogLine> out;
+  std::istringstream in(read(path));
+  LogLine l;
+  while (in >> l.what >> l.dir >> l.pid >> l.t) out.push_back(l);
+  return out;
+}
+
+// The most runs alive at once, from the fake's start/end lines.
+int max_concurrent(const std::vector<LogLine> &log) {
+  std::vector<std::pair<double, int>> events;
+  for (const LogLine &l : log) events.push_back({l.t, l.what == "end" ? -1 : 1});
+  std::sort(events.begin(), events.end());
+  int now = 0, most = 0;
+  for (const auto &[t, d] : events) most = std::max(most, now += d);
+  return most;
+}
+
+class FakeEnv {
+ public:
+  explicit FakeEnv(const Scratch &s) {
+    setenv("FAKE_LOG", (s / "fake.log").c_str(), 1);
+    setenv("FAKE_SLEEP", "0.15", 1);
+  }
+  ~FakeEnv() {
+    for (const char *v : {"FAKE_LOG", "FAKE_SLEEP", "FAKE_HANG_SEED", "FAKE_HANG_FILE"}) unsetenv(v);
+  }
+};
+
+}  // namespace
+
+TEST(LoadSweep, GridSeedsAndOverrides) {
+  Scratch s;
+  write(s / "configs/a.yaml", "seed: 1\n");
+  write(s / "configs/b.yaml", "seed: 1\n");
+  const std::string file = s / "configs/sweeps/x.yaml";
+  write(file,
+        "# a comment\nname: grid\nout_dir: out/grid\nbases: [../a.yaml, ../b.yaml]\nset: {train.epochs: 3, "
+        "agent.hidden: 16}\nsettings:\n  DDPG+HER: {agent.id: ddpg_her}\n  A10C10:\n    agent: {id: aacher, "
+        "ensemble: A10C10}\n    agent.hidden: 32\nseeds: 3\n");
+  const SweepPlan p = load_sweep(file);
+  EXPECT_EQ(p.name, "grid");
+  EXPECT_EQ(p.out_dir, "out/grid");
+  EXPECT_EQ(p.settings, (std::vector<std::string>{"DDPG+HER", "A10C10"}));
+  ASSERT_EQ(p.runs.size(), 2u * 2u * 3u);
+  const SweepRun &r = p.runs[3];  // base a, A10C10, seed 1
+  EXPECT_EQ(r.base, fs::weakly_canonical(s / "configs/a.yaml").string());
+  EXPECT_EQ(r.base_stem, "a");
+  EXPECT_EQ(r.setting, "A10C10");
+  EXPECT_EQ(r.seed, 1);
+  EXPECT_EQ(r.dir, "out/grid/a/A10C10/seed_1");
+  std::vector<std::string> sets;
+  for (const auto &o : r.overrides) sets.push_back(o.key + "=" + o.value);
+  EXPECT_EQ(sets, (std::vector<std::string>{"train.epochs=3", "agent.hidden=32", "agent.id=aacher",
+                                            "agent.ensemble=A10C10"}));
+  EXPECT_EQ(p.runs.back().dir, "out/grid/b/A10C10/seed_3");
+
+  EXPECT_EQ(load_sweep(file, 1).runs.size(), 4u);  // --seeds 1
+  EXPECT_EQ(load_sweep(file, 5).runs.size(), 20u);
+  EXPECT_EQ(load_sweep(file, 0, "elsewhere").runs[0].dir, "elsewhere/a/DDPG+HER/seed_1");
+
+  write(file, "bases: ../a.yaml\nsettings: {A1C1: {agent.ensemble: A1C1}}\nseeds: [7, 3, 11]\n");
+  const SweepPlan l = load_sweep(file, 2);
+  EXPECT_EQ(l.name, "x");
+  EXPECT_EQ(l.out_dir, "runs/sweeps/x");
+  ASSERT_EQ(l.runs.size(), 2u);
+  EXPECT_EQ(l.runs[0].seed, 7);
+  EXPECT_EQ(l.runs[1].seed, 3);
+}
+
+TEST(LoadSweep, BadInputNamesFileAndField) {
+  Scratch s;
+  write(s / "a.yaml", "seed: 1\n");
+  const std::string file = s / "bad.yaml";
+  auto error_of = [&](const std::string &text, int seeds = 0) -> std::string {
+    write(file, text);
+    try {
+      load_sweep(file, seeds);
+    } catch (const ConfigError &e) {
+      return e.what();
+    }
+    return "(no error)";
+  };
+  const std::string ok_tail = "settings: {X: {agent.id: aacher}}\nseeds: 2\n";
+  std::string e = error_of("bases: [a.yaml]\nsetings: {}\nseeds: 2\n");
+  EXPECT_NE(e.find(file + ":2: setings: unknown key (did you mean 'settings'?)"), std::string::npos) << e;
+  e = error_of("bases: [missing.yaml]\n" + ok_tail);
+  EXPECT_NE(e.find(file + ":1: bases[0]: no such config file 'missing.yaml'"), std::string::npos) << e;
+  e = error_of("bases: [a.yaml]\nsettings: {a/b: {agent.id: aacher}}\nseeds: 2\n");
+  EXPECT_NE(e.find("'a/b' cannot name a folder"), std::string::npos) << e;
+  e = error_of("bases: [a.yaml]\nset: {seed: 3}\n" + ok_tail);
+  EXPECT_NE(e.find("'seed' is set by the sweep itself"), std::string::npos) << e;
+  e = error_of("bases: [a.yaml]\n" + ok_tail.substr(0, ok_tail.find("seeds")) + "seeds: [1, 2]\n", 3);
+  EXPECT_NE(e.find("--seeds 3: " + file + " lists only 2 seeds"), std::string::npos) << e;
+  e = error_of("bases: [a.yaml]\nsettings: {X: {agent.id: aacher}}\nseeds: zero\n");
+  EXPECT_NE(e.find(file + ":3: seeds: expected a whole number, got 'zero'"), std::string::npos) << e;
+  e = error_of("bases: [a.yaml]\nsettings: {X: {agent.id: aacher}}\n");
+  EXPECT_NE(e.find("seeds: missing"), std::string::npos) << e;
+  e = error_of("bases: [a.yaml, a.yaml]\n" + ok_tail);
+  EXPECT_NE(e.find("two base configs have the file stem 'a'"), std::string::npos) << e;
+  e = error_of("bases: [a.yaml\n");
+  EXPECT_NE(e.find("not valid YAML"), std::string::npos) << e;
+}
+
+TEST(RunState, FromTheRunFolder) {
+  Scratch s;
+  const std::string d = s / "run";
+  EXPECT_EQ(run_state(d), RunState::start);  // no folder
+  write(d + "/config.yaml", "seed: 1\ntrain:\n  epochs: 2\n");
+  write(d + "/progress.csv", "epoch,test/success_rate\n0,0.5\n");
+  EXPECT_EQ(run_state(d), RunState::start);  // one epoch of two, no checkpoint
+  write(d + "/checkpoints/latest", "epoch_0000\n");
+  EXPECT_EQ(run_state(d), RunState::resume);
+  write(d + "/progress.csv", "epoch,test/success_rate\n0,0.5\n1,0.7");  // the last line is cut off
+  EXPECT_EQ(run_state(d), RunState::resume);
+  write(d + "/progress.csv", "epoch,test/success_rate\n0,0.5\n1,0.7\n");
+  EXPECT_EQ(run_state(d), RunState::done);
+}
+
+TEST(Sweep, JobsLimitHonoured) {
+  Scratch s;
+  FakeEnv env(s);
+  const std::string file = sweep_file(s, "  alpha: {agent.id: aacher, agent.ensemble: A2C2}\n  beta: {agent.id: ddpg_her}\n", "3");
+  ASSERT_EQ(run_sweep(options(file, 2)), 0);
+  const auto log = fake_log(s / "fake.log");
+  EXPECT_EQ(log.size(), 12u);  // 6 starts, 6 ends
+  EXPECT_EQ(max_concurrent(log), 2);
+  const nlohmann::json j = sweep_json(s);
+  ASSERT_EQ(j["runs"].size(), 6u);
+  for (const auto &r : j["runs"]) {
+    EXPECT_EQ(r["status"], "done") << r.dump();
+    EXPECT_EQ(r["action"], "start");
+    EXPECT_EQ(read_rows(s / ("out/" + r["dir"].get<std::string>() + "/progress.csv")).size(), 2u);
+  }
+  const std::string out = read(s / "out/base/alpha/seed_2/stdout.log");
+  EXPECT_NE(out.find("fake aacher args: " + fs::weakly_canonical(s / "base.yaml").string() +
+                     " --set train.epochs=2 --set agent.id=aacher --set agent.ensemble=A2C2 --set seed=2 --run-dir " +
+                     (s / "out") + "/base/alpha/seed_2"),
+            std::string::npos)
+      << out;
+
+  // One process at a time with --jobs 1 (the folders are done: a second sweep starts nothing).
+  ASSERT_EQ(run_sweep(options(file, 1)), 0);
+  EXPECT_EQ(fake_log(s / "fake.log").size(), 12u);
+  for (const auto &r : sweep_json(s)["runs"]) EXPECT_EQ(r["action"], "skip");
+}
+
+TEST(Sweep, FailedRunIsReportedAndOthersFinish) {
+  Scratch s;
+  FakeEnv env(s);
+  const std::string file = sweep_file(s, "  bad: {fake.fail: 1}\n  good: {agent.id: ddpg_her}\n", "2");
+  ::testing::internal::CaptureStderr();
+  const int rc = run_sweep(options(file, 1));
+  const std::string err = ::testing::internal::GetCapturedStderr();
+  EXPECT_EQ(rc, 1);
+  const nlohmann::json j = sweep_json(s);
+  for (const auto &r : j["runs"]) {
+    if (r["setting"] == "bad") {
+      EXPECT_EQ(r["status"], "failed");
+      EXPECT_EQ(r["exit_code"], 3);
+    } else {
+      EXPECT_EQ(r["status"], "done");
+    }
+  }
+  const std::string log = s / "out/base/bad/seed_1/stdout.log";
+  EXPECT_NE(err.find("FAILED bad / base / seed 1 (exit code 3"), std::string::npos) << err;
+  EXPECT_NE(err.find("log: " + log), std::string::npos) << err;
+  EXPECT_NE(err.find("fake aacher: told to fail"), std::string::npos) << err;  // the log's tail
+  EXPECT_NE(err.find("2 done (0 earlier), 2 failed"), std::string::npos) << err;
+  EXPECT_NE(read(log).find("told to fail"), std::string::npos);
+}
+
+TEST(Sweep, InterruptThenRestartSkipsFinishedAndResumesTheRest) {
+  Scratch s;
+  FakeEnv env(s);
+  setenv("FAKE_HANG_SEED", "2", 1);
+  setenv("FAKE_HANG_FILE", (s / "hang").c_str(), 1);
+  write(s / "hang", "");
+  const std::string file = sweep_file(s, "  A: {agent.id: aacher}\n  B: {agent.id: ddpg_her}\n", "2", 3);
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    int rc = 99;
+    try {
+      rc = run_sweep(options(file, 2));
+    } catch (...) {
+    }
+    _exit(rc);
+  }
+  // Wait until seed 1 of both settings finished and seed 2 of both hangs after its first epoch.
+  auto rows = [&](const std::string &run) { return read_rows(s / ("out/base/" + run + "/progress.csv")).size(); };
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (!(rows("A/seed_1") == 3 && rows("B/seed_1") == 3 && rows("A/seed_2") == 1 && rows("B/seed_2") == 1 &&
+           fs::exists(s / "out/base/B/seed_2/checkpoints/latest")) &&
+         std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_LT(std::chrono::steady_clock::now(), deadline) << "the fake runs did not reach the expected state";
+  ASSERT_EQ(kill(child, SIGTERM), 0);
+  int st = 0;
+  ASSERT_EQ(waitpid(child, &st, 0), child);
+  ASSERT_TRUE(WIFEXITED(st));
+  EXPECT_EQ(WEXITSTATUS(st), 128 + SIGTERM);
+
+  nlohmann::json j = sweep_json(s);
+  std::map<std::string, std::string> status;
+  for (const auto &r : j["runs"]) status[r["dir"].get<std::string>()] = r["status"].get<std::string>();
+  EXPECT_EQ(status["base/A/seed_1"], "done");
+  EXPECT_EQ(status["base/B/seed_1"], "done");
+  EXPECT_EQ(status["base/A/seed_2"], "interrupted");
+  EXPECT_EQ(status["base/B/seed_2"], "interrupted");
+  // The hung runs were stopped, not left behind.
+  auto log = fake_log(s / "fake.log");
+  for (const LogLine &l : log) EXPECT_NE(kill(pid_t(l.pid), 0), 0) << "run " << l.dir << " still alive";
+  const size_t before = log.size();
+  EXPECT_EQ(before, 6u);  // 4 starts, 2 ends
+
+  fs::remove(s / "hang");
+  ASSERT_EQ(run_sweep(options(file, 2)), 0);
+  log = fake_log(s / "fake.log");
+  std::vector<std::string> again;
+  for (size_t k = before; k < log.size(); ++k) again.push_back(log[k].what + " " + fs::path(log[k].dir).parent_path().filename().string() + "/" + fs::path(log[k].dir).filename().string());
+  std::sort(again.begin(), again.end());
+  EXPECT_EQ(again, (std::vector<std::string>{"end A/seed_2", "end B/seed_2", "resume A/seed_2", "resume B/seed_2"}));
+  for (const char *run : {"A/seed_1", "A/seed_2", "B/seed_1", "B/seed_2"}) {
+    const auto r = read_rows(s / (std::string("out/base/") + run + "/progress.csv"));
+    ASSERT_EQ(r.size(), 3u) << run;
+    for (size_t e = 0; e < 3; ++e) EXPECT_EQ(r[e].at("epoch"), std::to_string(e)) << run;
+  }
+  j = sweep_json(s);
+  for (const auto &r : j["runs"]) {
+    EXPECT_EQ(r["status"], "done");
+    EXPECT_EQ(r["action"], r["seed"] == 1 ? "skip" : "resume");
+  }
+
+  // The report names the settings as the sweep did.
+  ReportOptions ro;
+  ro.dir = s / "out";
+  ro.plots = false;
+  ::testing::internal::CaptureStdout();
+  EXPECT_EQ(run_report(ro), 0);
+  ::testing::internal::GetCapturedStdout();
+  check_summary(s / "out/summary.csv",
+                {{{"FakeEnv", "A"}, {s / "out/base/A/seed_1/progress.csv", s / "out/base/A/seed_2/progress.csv"}},
+                 {{"FakeEnv", "B"}, {s / "out/base/B/seed_1/progress.csv", s / "out/base/B/seed_2/progress.csv"}}});
+}
+
+TEST(Sweep, DryRunStartsNothing) {
+  Scratch s;
+  FakeEnv env(s);
+  const std::string file = sweep_file(s, "  A10C10: {agent.id: aacher, agent.ensemble: A10C10}\n", "[4]");
+  SweepOptions o = options(file, 1);
+  o.dry_run = true;
+  ::testing::internal::CaptureStdout();
+  EXPECT_EQ(run_sweep(o), 0);
+  const std::string out = ::testing::internal::GetCapturedStdout();
+  EXPECT_NE(out.find("start  " + std::string(SWEEP_FAKE_AACHER) + " train "), std::string::npos) << out;
+  EXPECT_NE(out.find("--set agent.ensemble=A10C10 --set seed=4 --run-dir " + (s / "out") + "/base/A10C10/seed_4"),
+            std::string::npos)
+      << out;
+  EXPECT_FALSE(fs::exists(s / "out"));
+  EXPECT_FALSE(fs::exists(s / "fake.log"));
+}
