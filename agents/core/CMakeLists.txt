@@ -2,6 +2,7 @@
 # Static and position-independent so each plugin links its own copy; the framework never links it.
 add_library(aacher_learning STATIC
   src/thread_pool.cpp
+  src/gemm.cpp
   src/mlp.cpp
   src/adam.cpp
   src/normaliser.cpp
@@ -11,6 +12,11 @@ add_library(aacher::learning ALIAS aacher_learning)
 set_target_properties(aacher_learning PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(aacher_learning PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(aacher_learning PUBLIC aacher_sdk Eigen3::Eigen Threads::Threads)
+# Bit-reproducibility: Eigen handles the unaligned head of a buffer with scalar code and the rest with
+# packets; without contraction both round a*b+c the same way, so results do not depend on addresses.
+# EIGEN_FAST_MATH=0 likewise keeps Eigen's packet sqrt/rsqrt exact (the fast ones differ from the scalar ones).
+target_compile_options(aacher_learning PRIVATE -ffp-contract=off)
+target_compile_definitions(aacher_learning PRIVATE EIGEN_FAST_MATH=0)
 # GCC 12 reports false -Wmaybe-uninitialized inside Eigen 3.4's AVX-512 GEMM kernels (system headers).
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   target_compile_options(aacher_learning PRIVATE -Wno-maybe-uninitialized)

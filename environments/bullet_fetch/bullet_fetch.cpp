@@ -3,8 +3,6 @@
 #include <array>
 #include <cmath>
 #include <cstring>
-#include <cstdio>
-#include <cstdlib>
 #include <random>
 
 #include "aacher/plugin.hpp"
@@ -24,6 +22,9 @@ constexpr uint32_t kMaxSteps = 50;
 constexpr double kMaxDisplacement = 0.05;  // metres per step at |action| = 1
 constexpr double kTableTop = 0.4;
 constexpr double kFingerOpen = 0.05;  // each finger's travel, metres
+constexpr double kMaxLead = 0.05;     // how far the commanded grip position may run ahead of the gripper, metres
+// The box the commanded grip position stays in: above the table (fingertips 2 mm clear) and within reach.
+const Eigen::Vector3d kWorkspaceLow(1.05, 0.3, kTableTop + 0.022), kWorkspaceHigh(1.6, 1.2, 0.95);
 
 struct Task {
   const char *id;
@@ -91,13 +92,19 @@ class FetchReward : public sdk::GoalReward {
 // Gripper pointing down, fingers closing along world y: the gripper's x axis is world -z.
 Eigen::Matrix3d gripper_down() { return Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY()).toRotationMatrix(); }
 
+constexpr int kElbow = 3;  // elbow_flex in the arm's joint order (pan, lift, roll, elbow, roll, flex, roll)
+
 // Damped-least-squares IK for position + orientation of the grip site, with the redundancy (elbow swivel)
 // pulled towards `rest` in the null space. Starts from q and returns the refined joint vector.
 ArmVector solve_ik(const ArmChain &chain, const Eigen::Isometry3d &base, ArmVector q,
                          const Eigen::Vector3d &pos, const Eigen::Matrix3d &rot, const ArmVector &rest,
                          int iterations) {
+  // The elbow stays bent (>= 0.15 rad) so the solution never passes through the straight-arm singularity
+  // and flips between elbow-up and elbow-down when a target is out of reach.
+  ArmVector lower = chain.lower, upper = chain.upper;
+  lower[kElbow] = std::max(lower[kElbow], 0.15);
   ArmJacobian J;
-  constexpr double lambda2 = 1e-4;  // damping: bounded steps near singularities and unreachable targets
+  constexpr double lambda2 = 1e-3;  // damping: bounded steps near singularities and unreachable targets
   for (int it = 0; it < iterations; ++it) {
     const Eigen::Isometry3d t = chain.forward(q, base, &J);
     Eigen::Matrix<double, 6, 1> e;
@@ -110,7 +117,7 @@ ArmVector solve_ik(const ArmChain &chain, const Eigen::Isometry3d &base, ArmVect
     const ArmVector z = 0.2 * (rest - q);
     const Eigen::Matrix<double, 6, 1> Jz = J * z;
     const ArmVector dq = J.transpose() * solver.solve(e) + z - J.transpose() * solver.solve(Jz);
-    q = (q + dq).cwiseMax(chain.lower).cwiseMin(chain.upper);
+    q = (q + dq).cwiseMax(lower).cwiseMin(upper);
     if (e.norm() < 1e-7) break;
   }
   return q;
@@ -133,7 +140,7 @@ class FetchEnv : public sdk::GoalEnv {
       throw sdk::Error(AACHER_INVALID_ARGUMENT, std::string("setting 'urdf': ") + e.what());
     }
     base_ = Eigen::Isometry3d::Identity();
-    base_.translation() = Eigen::Vector3d(0.82, 0.75, 0.0);
+    base_.translation() = Eigen::Vector3d(0.78, 0.75, 0.0);
 
     SceneSpec spec;
     spec.has_object = task.has_object;
@@ -144,6 +151,7 @@ class FetchEnv : public sdk::GoalEnv {
     spec.table_half = task.table_half;
     spec.robot_base = base_;
     spec.substep = kSubstep;
+    spec.lock_fingers = task.block_gripper;
     object_half_height_ = spec.object_half.z();
     scene_ = std::make_unique<Scene>(model_, chain_, spec);
 
@@ -212,13 +220,12 @@ class FetchEnv : public sdk::GoalEnv {
     double a[4];
     for (int k = 0; k < 4; ++k) a[k] = std::isfinite(action[k]) ? std::clamp(double(action[k]), -1.0, 1.0) : 0.0;
 
-    // The commanded grip position moves by the action, like Fetch's mocap target; it is kept within 0.1 m of
+    // The commanded grip position moves by the action, like Fetch's mocap target; it is kept within 5 cm of
     // the real gripper (no wind-up while blocked) and inside the region the arm can reach over the table.
     const Eigen::Vector3d grip = chain_.forward(scene_->arm_q(), base_, nullptr).translation();
     grip_target_ += kMaxDisplacement * Eigen::Vector3d(a[0], a[1], a[2]);
-    grip_target_ = grip_target_.cwiseMax(grip - Eigen::Vector3d::Constant(0.1)).cwiseMin(grip + Eigen::Vector3d::Constant(0.1));
-    grip_target_ = grip_target_.cwiseMax(Eigen::Vector3d(1.0, 0.3, kTableTop + 0.022))
-                       .cwiseMin(Eigen::Vector3d(1.7, 1.2, 0.95));
+    grip_target_ = grip_target_.cwiseMax(grip - Eigen::Vector3d::Constant(kMaxLead)).cwiseMin(grip + Eigen::Vector3d::Constant(kMaxLead));
+    grip_target_ = grip_target_.cwiseMax(kWorkspaceLow).cwiseMin(kWorkspaceHigh);
     const ArmVector q_new = solve_ik(chain_, base_, q_target_, grip_target_, gripper_down(), rest_q_, 8);
     const ArmVector qd = (q_new - q_target_) / kDt;
     const double finger = task_.block_gripper ? 0.0 : 0.5 * kFingerOpen * (a[3] + 1.0);
@@ -226,12 +233,6 @@ class FetchEnv : public sdk::GoalEnv {
       // Joint targets ramp over the step, so the arm moves smoothly instead of jumping.
       scene_->set_targets(q_target_ + (double(k) / kSubsteps) * (q_new - q_target_), qd, finger);
       scene_->substep();
-    }
-    if (std::getenv("FETCH_DEBUG")) {
-      const Eigen::Vector3d ik = chain_.forward(q_new, base_, nullptr).translation();
-      const Eigen::Vector3d now = chain_.forward(scene_->arm_q(), base_, nullptr).translation();
-      std::fprintf(stderr, "target %.4f %.4f %.4f ik %.4f %.4f %.4f now %.4f %.4f %.4f q_err %.4f\n", grip_target_.x(), grip_target_.y(), grip_target_.z(), ik.x(), ik.y(), ik.z(), now.x(), now.y(), now.z(), (scene_->arm_q() - q_new).norm());
-      std::fprintf(stderr, "  q %s\n", [&]{ std::string s; for (int k=0;k<7;++k) s += std::to_string(q_new[k]) + " "; return s; }().c_str());
     }
     q_target_ = q_new;
     ++steps_;

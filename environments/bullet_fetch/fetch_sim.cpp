@@ -144,93 +144,125 @@ struct Scene::World {
 };
 
 Scene::Scene(const RobotModel &model, const ArmChain &chain, const SceneSpec &spec) : spec_(spec) {
-  // COM frames of every link at q = 0 (root frame = base frame of the multibody; its mass is irrelevant as
-  // the base is fixed).
+  // Links welded together by fixed joints (and the fingers, when locked) become one Bullet body: fewer links
+  // make every substep cheaper. Bodies are built in the model's topological joint order; body 0 is the base.
   std::vector<double> zeros(model.movable_joints().size(), 0.0);
-  const std::vector<Eigen::Isometry3d> poses = model.link_poses(zeros);
-  std::vector<Eigen::Isometry3d> com(model.links.size(), Eigen::Isometry3d::Identity());
-  std::vector<Eigen::Vector3d> inertia_diag(model.links.size(), Eigen::Vector3d::Zero());
-  for (size_t l = 0; l < model.links.size(); ++l) {
-    com[l] = poses[l];
-    if (!model.links[l].has_inertial || static_cast<int>(l) == model.root_link) continue;
-    const robots::Inertial &in = model.links[l].inertial;
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(in.inertia);
-    Eigen::Matrix3d axes = es.eigenvectors();
-    if (axes.determinant() < 0) axes.col(2) = -axes.col(2);
-    com[l] = poses[l] * in.origin;
-    com[l].linear() = com[l].linear() * axes;
-    inertia_diag[l] = es.eigenvalues();
+  const std::vector<Eigen::Isometry3d> poses = model.link_poses(zeros);  // q = 0, root frame = base frame
+  std::vector<int> body_of(model.links.size(), -1);
+  std::vector<std::vector<int>> members{{model.root_link}};
+  std::vector<int> body_joint{-1};  // the movable joint that moves each body
+  body_of[model.root_link] = 0;
+  for (size_t j = 0; j < model.joints.size(); ++j) {
+    const Joint &jt = model.joints[j];
+    if (is_site(model, jt.child_link)) continue;
+    const bool locked_finger = spec.lock_fingers && jt.type == Joint::Type::Prismatic;
+    if (jt.type == Joint::Type::Fixed || locked_finger) {
+      body_of[jt.child_link] = body_of[jt.parent_link];
+      members[body_of[jt.parent_link]].push_back(jt.child_link);
+    } else {
+      body_of[jt.child_link] = static_cast<int>(members.size());
+      members.push_back({jt.child_link});
+      body_joint.push_back(static_cast<int>(j));
+    }
   }
 
-  auto make_shape = [&](int l) -> btCollisionShape * {
-    const robots::Link &link = model.links[l];
-    if (link.collisions.empty()) return nullptr;
-    auto compound = std::make_unique<btCompoundShape>();
-    for (const robots::Geometry &g : link.collisions) {
-      std::unique_ptr<btCollisionShape> s;
-      switch (g.type) {
-        case robots::Geometry::Type::Box: s = std::make_unique<btBoxShape>(bt(Eigen::Vector3d(g.box_size / 2))); break;
-        case robots::Geometry::Type::Sphere: s = std::make_unique<btSphereShape>(btScalar(g.radius)); break;
-        case robots::Geometry::Type::Cylinder:
-          s = std::make_unique<btCylinderShapeZ>(btVector3(btScalar(g.radius), btScalar(g.radius), btScalar(g.length / 2)));
-          break;
-        case robots::Geometry::Type::Mesh: {
-          auto hull = std::make_unique<btConvexHullShape>();
-          for (const Eigen::Vector3f &v : g.mesh->vertices) hull->addPoint(btVector3(v.x(), v.y(), v.z()), false);
-          hull->recalcLocalAabb();
-          hull->setMargin(0.001f);  // a hull's margin grows it outwards: keep it thin
-          s = std::move(hull);
-          break;
-        }
-      }
-      compound->addChildShape(bt(Eigen::Isometry3d(com[l].inverse() * poses[l] * g.origin)), s.get());
-      shapes_.push_back(std::move(s));
+  // Each body's frame: its centre of mass and principal axes (the base keeps the root link's frame).
+  const size_t nb = members.size();
+  std::vector<Eigen::Isometry3d> frame(nb, poses[model.root_link]);
+  std::vector<double> mass(nb, 0.0);
+  std::vector<Eigen::Vector3d> inertia_diag(nb, Eigen::Vector3d::Zero());
+  for (size_t b = 1; b < nb; ++b) {
+    Eigen::Vector3d com = Eigen::Vector3d::Zero();
+    for (int l : members[b]) {
+      if (!model.links[l].has_inertial) continue;
+      const double m = model.links[l].inertial.mass;
+      mass[b] += m;
+      com += m * (poses[l] * model.links[l].inertial.origin).translation();
     }
+    if (!(mass[b] > 0))
+      throw std::runtime_error(model.source_file + ": link '" + model.links[members[b][0]].name + "' moves but has no mass");
+    com /= mass[b];
+    Eigen::Matrix3d I = Eigen::Matrix3d::Zero();  // about com, in the root frame (parallel axis theorem)
+    for (int l : members[b]) {
+      if (!model.links[l].has_inertial) continue;
+      const robots::Inertial &in = model.links[l].inertial;
+      const Eigen::Isometry3d c = poses[l] * in.origin;
+      const Eigen::Vector3d r = c.translation() - com;
+      I += c.linear() * in.inertia * c.linear().transpose() +
+           in.mass * (r.squaredNorm() * Eigen::Matrix3d::Identity() - r * r.transpose());
+    }
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(I);
+    Eigen::Matrix3d axes = es.eigenvectors();
+    if (axes.determinant() < 0) axes.col(2) = -axes.col(2);
+    frame[b].linear() = axes;
+    frame[b].translation() = com;
+    inertia_diag[b] = es.eigenvalues();
+  }
+
+  // One compound shape per body, in the body's frame.
+  auto make_shape = [&](size_t b) -> btCollisionShape * {
+    auto compound = std::make_unique<btCompoundShape>();
+    for (int l : members[b]) {
+      for (const robots::Geometry &g : model.links[l].collisions) {
+        std::unique_ptr<btCollisionShape> s;
+        switch (g.type) {
+          case robots::Geometry::Type::Box: s = std::make_unique<btBoxShape>(bt(Eigen::Vector3d(g.box_size / 2))); break;
+          case robots::Geometry::Type::Sphere: s = std::make_unique<btSphereShape>(btScalar(g.radius)); break;
+          case robots::Geometry::Type::Cylinder:
+            s = std::make_unique<btCylinderShapeZ>(btVector3(btScalar(g.radius), btScalar(g.radius), btScalar(g.length / 2)));
+            break;
+          case robots::Geometry::Type::Mesh: {
+            auto hull = std::make_unique<btConvexHullShape>();
+            for (const Eigen::Vector3f &v : g.mesh->vertices) hull->addPoint(btVector3(v.x(), v.y(), v.z()), false);
+            hull->recalcLocalAabb();
+            hull->setMargin(0.001f);  // a hull's margin grows it outwards: keep it thin
+            s = std::move(hull);
+            break;
+          }
+        }
+        compound->addChildShape(bt(Eigen::Isometry3d(frame[b].inverse() * poses[l] * g.origin)), s.get());
+        shapes_.push_back(std::move(s));
+      }
+    }
+    if (compound->getNumChildShapes() == 0) return nullptr;
     btCollisionShape *out = compound.get();
     shapes_.push_back(std::move(compound));
     return out;
   };
 
-  // Bullet links follow the model's (topological) joint order, skipping sites.
-  std::vector<int> bullet_of_link(model.links.size(), -2);
-  bullet_of_link[model.root_link] = -1;
-  for (size_t j = 0; j < model.joints.size(); ++j) {
-    const Joint &jt = model.joints[j];
-    if (is_site(model, jt.child_link)) continue;
-    const int c = jt.child_link, p = jt.parent_link;
-    if (!model.links[c].has_inertial)
-      throw std::runtime_error(model.source_file + ": link '" + model.links[c].name +
-                               "' has collision geometry or children but no inertial; Bullet needs a mass");
+  for (size_t b = 1; b < nb; ++b) {
+    const Joint &jt = model.joints[body_joint[b]];
+    const int p = body_of[jt.parent_link];
     LinkPlan lp;
-    lp.model_joint = static_cast<int>(j);
-    lp.parent = bullet_of_link[p];
+    lp.model_joint = body_joint[b];
+    lp.parent = p - 1;  // Bullet link index = body - 1; the base is -1
     lp.type = jt.type;
-    lp.mass = model.links[c].inertial.mass;
-    lp.inertia = bt(inertia_diag[c]);
-    const Eigen::Matrix3d Rc = com[c].linear(), Rp = com[p].linear();
-    const Eigen::Vector3d pivot = poses[c].translation();
+    lp.mass = mass[b];
+    lp.inertia = bt(inertia_diag[b]);
+    const Eigen::Matrix3d Rc = frame[b].linear(), Rp = frame[p].linear();
+    const Eigen::Vector3d pivot = poses[jt.child_link].translation();
     lp.rot_parent_to_this = bt_quat(Rc.transpose() * Rp);
-    lp.axis = bt(Eigen::Vector3d(Rc.transpose() * (poses[c].linear() * jt.axis)));
-    lp.parent_com_to_pivot = bt(Eigen::Vector3d(Rp.transpose() * (pivot - com[p].translation())));
-    lp.pivot_to_com = bt(Eigen::Vector3d(Rc.transpose() * (com[c].translation() - pivot)));
-    lp.shape = make_shape(c);
+    lp.axis = bt(Eigen::Vector3d(Rc.transpose() * (poses[jt.child_link].linear() * jt.axis)));
+    lp.parent_com_to_pivot = bt(Eigen::Vector3d(Rp.transpose() * (pivot - frame[p].translation())));
+    lp.pivot_to_com = bt(Eigen::Vector3d(Rc.transpose() * (frame[b].translation() - pivot)));
+    lp.shape = make_shape(b);
     lp.effort = jt.effort;
     lp.velocity = jt.velocity;
-    bullet_of_link[c] = static_cast<int>(plan_.size());
     plan_.push_back(lp);
   }
-  for (size_t k = 0; k < chain.joints.size(); ++k) arm_links_.push_back(bullet_of_link[model.joints[chain.joints[k]].child_link]);
-  for (size_t j = 0; j < model.joints.size(); ++j) {
-    const Joint &jt = model.joints[j];
-    if (jt.type == Joint::Type::Prismatic) {
-      finger_links_.push_back(bullet_of_link[jt.child_link]);
-      finger_upper_.push_back(jt.upper);
-    }
+  base_shape_ = make_shape(0);
+
+  for (size_t k = 0; k < chain.joints.size(); ++k) arm_links_.push_back(body_of[model.joints[chain.joints[k]].child_link] - 1);
+  int fingers = 0;
+  for (const Joint &jt : model.joints) {
+    if (jt.type != Joint::Type::Prismatic) continue;
+    ++fingers;
+    if (spec.lock_fingers) continue;
+    finger_links_.push_back(body_of[jt.child_link] - 1);
+    finger_upper_.push_back(jt.upper);
   }
-  if (finger_links_.size() != 2)
-    throw std::runtime_error(model.source_file + ": expected two prismatic finger joints, found " +
-                             std::to_string(finger_links_.size()));
-  base_shape_ = make_shape(model.root_link);
+  if (fingers != 2)
+    throw std::runtime_error(model.source_file + ": expected two prismatic finger joints, found " + std::to_string(fingers));
 
   auto table = std::make_unique<btBoxShape>(bt(spec.table_half));
   table_shape_ = table.get();
@@ -253,7 +285,7 @@ void Scene::start(const SceneStart &s) {
   auto w = std::make_unique<World>();
   w->world.setGravity(btVector3(0, 0, btScalar(-9.81)));
   btContactSolverInfo &info = w->world.getSolverInfo();
-  info.m_numIterations = 20;
+  info.m_numIterations = 10;  // the solver's sweeps per substep: enough for the motors and contacts here
 
   // The robot.
   const int n = static_cast<int>(plan_.size());
@@ -319,7 +351,7 @@ void Scene::start(const SceneStart &s) {
     w->constraints.push_back(std::move(m));
   }
   for (size_t k = 0; k < finger_links_.size(); ++k) {
-    const LinkPlan &p = plan_[finger_links_[k]];
+    const LinkPlan &p = plan_[static_cast<size_t>(finger_links_[k])];
     auto m = std::make_unique<btMultiBodyJointMotor>(mb, finger_links_[k], btScalar(0), btScalar(p.effort * spec_.substep));
     if (p.velocity > 0) m->setRhsClamp(btScalar(p.velocity));
     w->finger_motors.push_back(m.get());
@@ -383,9 +415,11 @@ ArmVector Scene::arm_qd() const {
   return q;
 }
 Eigen::Vector2d Scene::finger_q() const {
+  if (finger_links_.empty()) return Eigen::Vector2d::Zero();  // locked closed
   return {world_->robot->getJointPos(finger_links_[0]), world_->robot->getJointPos(finger_links_[1])};
 }
 Eigen::Vector2d Scene::finger_qd() const {
+  if (finger_links_.empty()) return Eigen::Vector2d::Zero();
   return {world_->robot->getJointVel(finger_links_[0]), world_->robot->getJointVel(finger_links_[1])};
 }
 Eigen::Vector3d Scene::object_pos() const { return eig(world_->object->getCenterOfMassPosition()); }

@@ -48,6 +48,7 @@ struct SceneSpec {
   Eigen::Vector3d table_half{0.25, 0.35, 0.2};
   Eigen::Isometry3d robot_base = Eigen::Isometry3d::Identity();
   double substep = 0.002;  // seconds per Bullet step
+  bool lock_fingers = false;  // weld the fingers shut (tasks with the gripper held closed): fewer links
 };
 
 // The state to start an episode from.
@@ -87,8 +88,8 @@ class Scene {
   SceneSpec spec_;
   std::vector<LinkPlan> plan_;          // one per Bullet link, in Bullet order
   std::vector<int> arm_links_;          // Bullet link of each arm coordinate
-  std::vector<int> finger_links_;       // Bullet links of the two fingers
-  std::vector<double> finger_upper_;
+  std::vector<int> finger_links_;       // Bullet links of the two fingers, empty when locked
+  std::vector<double> finger_upper_;    // their opening limits
   std::vector<std::unique_ptr<btCollisionShape>> shapes_;  // owns every shape, shared by the worlds
   btCollisionShape *base_shape_ = nullptr;
   btCollisionShape *table_shape_ = nullptr;

@@ -9,6 +9,9 @@ set_target_properties(aubo_sim PROPERTIES POSITION_INDEPENDENT_CODE ON CXX_STAND
 # Debian built Simbody without NDEBUG and some of its classes change layout with it (StateImpl.h): a file that
 # includes its headers must not define NDEBUG either, or the inline code disagrees with the library's.
 target_compile_options(aubo_sim PRIVATE -UNDEBUG)
+if(AACHER_SANITIZE)  # GCC 12 flags Simbody's own Mat/Vec casts under the sanitisers (headers, not our code)
+  target_compile_options(aubo_sim PRIVATE -Wno-array-bounds)
+endif()
 target_include_directories(aubo_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 # Debian's SimbodyConfig.cmake defines the imported targets SimTKsimbody, SimTKmath, SimTKcommon.
 target_link_libraries(aubo_sim PUBLIC aacher::robots PRIVATE SimTKsimbody SimTKmath SimTKcommon)

@@ -101,6 +101,7 @@ class AuboReach : public aacher::sdk::GoalEnv {
     o.servo = s.get_bool("servo");
     max_u_ = s.get_float("max_u");
     collisions_ = s.get_bool("collisions");
+    physics_ = s.get_bool("physics");
     max_steps_ = static_cast<uint32_t>(s.get_int("max_steps"));
     reward_.sparse = s.get_string("reward_type") == "sparse";
     reward_.threshold = s.get_float("distance_threshold");
@@ -140,7 +141,7 @@ class AuboReach : public aacher::sdk::GoalEnv {
     if (!fixed_goal_) goal_ = sample();
     const Joints start = sample();
     sim_->set_state(start);
-    target_ = start;
+    target_ = kinematic_q_ = start;
     steps_ = 0;
     done_ = false;
     write(obs);
@@ -153,8 +154,12 @@ class AuboReach : public aacher::sdk::GoalEnv {
       const double a = std::isfinite(action[j]) ? std::clamp<double>(action[j], -max_u_, max_u_) : 0.0;
       target_[j] = std::clamp(target_[j] + kStepScale * a, lo_[j], hi_[j]);
     }
-    sim_->command(target_);
-    sim_->advance();
+    if (physics_) {
+      sim_->command(target_);
+      sim_->advance();
+    } else {
+      kinematic_q_ = target_;  // the authors' NumPy env: the arm is where it was told to be
+    }
     ++steps_;
     write(obs);
     r.reward = reward_.reward(obs[1], obs[2]);
@@ -163,7 +168,7 @@ class AuboReach : public aacher::sdk::GoalEnv {
     r.truncated = steps_ >= max_steps_ ? 1 : 0;
     r.info = nullptr;
     if (collisions_) {
-      const std::string c = sim_->collision();
+      const std::string c = physics_ ? sim_->collision() : sim_->collision_at(kinematic_q_);
       if (!c.empty()) {
         info_ = "{\"reason\":\"collision: " + c + "\"}";
         r.info = info_.c_str();
@@ -185,7 +190,7 @@ class AuboReach : public aacher::sdk::GoalEnv {
   }
 
   void write(float *const *obs) const {
-    const Joints q = sim_->q();
+    const Joints q = physics_ ? sim_->q() : kinematic_q_;
     for (int j = 0; j < kDriven; ++j) {
       obs[0][j] = static_cast<float>(q[j]);
       obs[0][kDriven + j] = static_cast<float>(q[j] - goal_[j]);
@@ -212,6 +217,8 @@ class AuboReach : public aacher::sdk::GoalEnv {
   std::unique_ptr<aacher::aubo::AuboSim> sim_;
   double max_u_ = 1.7;
   bool collisions_ = true;
+  bool physics_ = true;
+  Joints kinematic_q_{};
   uint32_t max_steps_ = 50;
   Reward reward_;
   Joints goal_{}, target_{}, lo_{}, hi_{};
@@ -236,6 +243,7 @@ const double kFixedGoal[kDriven] = {-0.503, 0.605, -1.676, 1.391};
       P::param_float("distance_threshold", 0.1, 1e-6, 10.0, "success when ||q - g|| < this, rad"),               \
       P::param_bool("collisions", true, "detect self and floor collisions; they truncate the episode"),           \
       P::param_bool("servo", true, "joint servos on; false leaves the arm to gravity (a test path)"),            \
+      P::param_bool("physics", true, "false: kinematic, q = target each step (the authors' NumPy env)"),        \
       P::param_int("max_steps", 50, 1, 100000, "steps per episode (truncated there)"),                           \
       P::param_float("control_period", 0.05, 1e-3, 1.0, "simulated time per step, s"),                           \
       P::param_string("integrator", "rk_merson", kIntegrators, 2, "Simbody integrator"),                         \

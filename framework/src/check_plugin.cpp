@@ -1,7 +1,15 @@
 #include "check_plugin.hpp"
 
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cmath>
+#include <csignal>
+#include <cstdio>
 #include <cstring>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <random>
@@ -19,6 +27,7 @@ constexpr uint32_t kEpisodes = 3;            // random episodes for the reward /
 constexpr uint32_t kDeterminismSteps = 25;   // steps compared bit for bit
 constexpr uint32_t kCreateDestroy = 50;
 constexpr uint64_t kSeed = 20240611;
+constexpr unsigned kTimeoutSeconds = 120;   // per descriptor: a hang becomes a FAIL
 
 // Thrown inside a check to fail it with a message.
 struct CheckFailed {
@@ -28,12 +37,13 @@ struct CheckFailed {
 
 class Report {
  public:
-  explicit Report(std::ostream &out) : out_(out) {}
-  void add(const std::string &name, CheckResult::Status s, const std::string &msg = "") {
+  explicit Report(std::function<void(const std::string &)> emit) : emit_(std::move(emit)) {}
+  void add(const std::string &name, CheckResult::Status s, std::string msg = "") {
+    for (char &c : msg)
+      if (c == '\n' || c == '\r') c = ' ';  // one line per check, whatever the plugin's message holds
     results_.push_back({name, s, msg});
     const char *tag = s == CheckResult::Pass ? "PASS " : s == CheckResult::Fail ? "FAIL " : "SKIP ";
-    out_ << tag << name << (msg.empty() ? "" : ": " + msg) << "\n";
-    out_.flush();
+    emit_(tag + name + (msg.empty() ? "" : ": " + msg) + "\n");
   }
   // Runs one check; returns false when it failed.
   template <class F>
@@ -52,8 +62,75 @@ class Report {
   std::vector<CheckResult> results_;
 
  private:
-  std::ostream &out_;
+  std::function<void(const std::string &)> emit_;
 };
+
+// Runs one descriptor's checks in a child process, so that a crash or a hang inside the plugin becomes a FAIL
+// line instead of ending the checker. The child sends its lines through a pipe; the parent records them.
+void run_isolated(Report &rep, const std::string &id, const std::function<void(Report &)> &checks) {
+  int fds[2];
+  std::fflush(nullptr);
+  if (pipe(fds) != 0) return checks(rep);
+  const pid_t pid = fork();
+  if (pid < 0) {
+    close(fds[0]);
+    close(fds[1]);
+    return checks(rep);
+  }
+  if (pid == 0) {
+    close(fds[0]);
+    alarm(kTimeoutSeconds);
+    const rlimit no_core{0, 0};  // a crashing plugin should not leave core files behind
+    setrlimit(RLIMIT_CORE, &no_core);
+    Report child([fd = fds[1]](const std::string &line) {
+      for (size_t done = 0; done < line.size();) {
+        const ssize_t n = write(fd, line.data() + done, line.size() - done);
+        if (n <= 0) break;
+        done += static_cast<size_t>(n);
+      }
+    });
+    checks(child);
+    close(fds[1]);
+    _exit(0);
+  }
+  close(fds[1]);
+  std::string last = "create";
+  if (FILE *in = fdopen(fds[0], "r")) {
+    char *buf = nullptr;
+    size_t cap = 0;
+    ssize_t len;
+    while ((len = getline(&buf, &cap, in)) > 0) {
+      std::string line(buf, static_cast<size_t>(len));
+      if (!line.empty() && line.back() == '\n') line.pop_back();
+      if (line.size() < 6) continue;
+      const std::string tag = line.substr(0, 4);
+      const std::string rest = line.substr(5);
+      const size_t colon = rest.find(": ");
+      const std::string name = rest.substr(0, colon);
+      const std::string msg = colon == std::string::npos ? "" : rest.substr(colon + 2);
+      rep.add(name, tag == "PASS" ? CheckResult::Pass : tag == "SKIP" ? CheckResult::Skip : CheckResult::Fail, msg);
+      last = name;
+    }
+    std::free(buf);
+    std::fclose(in);
+  } else {
+    close(fds[0]);
+  }
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (WIFSIGNALED(status) && WTERMSIG(status) == SIGALRM)
+    rep.add(id + "/finished", CheckResult::Fail,
+            "the checks did not finish within " + std::to_string(kTimeoutSeconds) + " s (last finished: '" + last +
+                "'): a call into the plugin hangs");
+  else if (WIFSIGNALED(status))
+    rep.add(id + "/no_crash", CheckResult::Fail,
+            std::string("the plugin crashed (signal ") + std::to_string(WTERMSIG(status)) + ", " +
+                strsignal(WTERMSIG(status)) + ") after '" + last + "': run the check under gdb or an ASan build");
+  else if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
+    rep.add(id + "/no_crash", CheckResult::Fail,
+            "the checks exited with status " + std::to_string(WEXITSTATUS(status)) + " after '" + last + "'");
+}
 
 int64_t numel(const aacher_tensor_spec &t) {
   int64_t n = 1;
@@ -79,10 +156,13 @@ struct EnvInstance {
   }
   void prepare() {
     spec = env->spec(env);
-    obs.resize(spec->observation_count);
-    ptrs.resize(spec->observation_count);
-    for (uint32_t k = 0; k < spec->observation_count; ++k) {
-      obs[k].assign(static_cast<size_t>(numel(spec->observations[k])), 0.f);
+    if (!spec) fail("spec() returned NULL");
+    const uint32_t n = spec->observations ? spec->observation_count : 0;
+    obs.resize(n);
+    ptrs.resize(n);
+    for (uint32_t k = 0; k < n; ++k) {
+      const int64_t len = numel(spec->observations[k]);  // a bad shape is reported by the spec check
+      obs[k].assign(len > 0 && len < (int64_t{1} << 28) ? static_cast<size_t>(len) : 0, 0.f);
       ptrs[k] = obs[k].data();
     }
   }
@@ -159,6 +239,7 @@ void check_tensor(const aacher_tensor_spec &t, const std::string &what) {
   for (uint32_t k = 0; k < t.rank; ++k)
     if (t.shape[k] <= 0) fail(what + " " + tname(t) + " has shape[" + std::to_string(k) + "] = " + std::to_string(t.shape[k]) + ": every dimension must be >= 1");
   const int64_t n = numel(t);
+  if (n >= (int64_t{1} << 28)) fail(what + " " + tname(t) + " has " + std::to_string(n) + " elements: too large");
   for (int64_t k = 0; k < n; ++k) {
     if (t.low && std::isnan(t.low[k])) fail(what + " " + tname(t) + " low[" + std::to_string(k) + "] is NaN");
     if (t.high && std::isnan(t.high[k])) fail(what + " " + tname(t) + " high[" + std::to_string(k) + "] is NaN");
@@ -416,7 +497,10 @@ bool valid_version(const char *v) {
 }  // namespace
 
 std::vector<CheckResult> check_plugin(const std::string &file, const std::string &only_id, std::ostream &out) {
-  Report rep(out);
+  Report rep([&out](const std::string &line) {
+    out << line;
+    out.flush();
+  });
   PluginHost ph;
   const Library &lib = ph.load_file(file);
   if (!rep.run("load", [&] {
@@ -444,9 +528,9 @@ std::vector<CheckResult> check_plugin(const std::string &file, const std::string
     if (!only_id.empty() && only_id != d->id) continue;
     found = true;
     if (std::strcmp(d->kind, AACHER_KIND_ENV) == 0 && std::strcmp(d->interface_id, AACHER_ENV_INTERFACE) == 0)
-      check_env(rep, ph, lib, d);
+      run_isolated(rep, d->id, [&](Report &r) { check_env(r, ph, lib, d); });
     else if (std::strcmp(d->kind, AACHER_KIND_AGENT) == 0 && std::strcmp(d->interface_id, AACHER_AGENT_INTERFACE) == 0)
-      check_agent(rep, ph, lib, d);
+      run_isolated(rep, d->id, [&](Report &r) { check_agent(r, ph, lib, d); });
   }
   if (!found) {
     std::vector<std::string> ids;

@@ -16,7 +16,9 @@ struct CheckResult {
 };
 
 // Loads `file` alone (no discovery) and checks every descriptor in it, or only `only_id` when not empty.
-// Each line is written to `out` as soon as its check finishes.
+// Each descriptor's checks run in a child process, so a crash or a hang in the plugin is reported as a FAIL
+// ("ID/no_crash", "ID/finished") and the other descriptors are still checked. Each line is written to `out` as
+// soon as its check finishes.
 std::vector<CheckResult> check_plugin(const std::string &file, const std::string &only_id, std::ostream &out);
 
 // True when no check failed.

@@ -245,7 +245,8 @@ void commit_checkpoint(const std::string &run_dir, HostState state, int keep) {
   for (const auto &e : fs::directory_iterator(dir, ec)) {
     const std::string name = e.path().filename().string();
     const int64_t ep = epoch_of(name);
-    if (ep >= 0 && !kept.count(ep)) fs::remove(e.path(), ec);
+    const bool tmp = name.size() > 4 && name.compare(name.size() - 4, 4, ".tmp") == 0;  // left by a kill
+    if (ep >= 0 && (!kept.count(ep) || tmp)) fs::remove(e.path(), ec);
   }
 }
 

@@ -2,6 +2,19 @@
 // storage, training batches and a target update, then noise-free test episodes, a progress.csv row and a
 // checkpoint after every epoch.
 //
+// progress.csv columns, one row per epoch (baselines' names):
+//   epoch               0-based epoch index
+//   test/success_rate   mean over the epoch's test_episodes noise-free episodes of the last step's success
+//   test/mean_Q         mean over every step of those episodes of act()'s q at the mean action
+//   test/reward         test episodes run in batches of episodes_per_cycle (the env instances); this is the
+//                       summed step reward of each episode of the epoch's last batch, averaged over that batch
+//   train/success_rate  mean over the epoch's exploring episodes of the last step's success
+//   train/episode       exploring episodes so far (all workers)
+//   <agent metrics>     whatever the agent's metrics() reports after the epoch's tests, in its order
+//   time/epoch_s, time/total_s (wall clock; total carries over a resume), train/updates_per_s (batches per
+//   second inside train()), env/steps_per_s (env steps per second of rollout time, act() included)
+// The header is fixed by the first row. Under MPI the test/train values are means over the workers.
+//
 // Reproducibility: every env episode is reset with a seed derived from (seed, rank, use, epoch, cycle,
 // instance) and the agent's random streams live in its checkpoint, so a run resumed from epoch E's checkpoint
 // produces the same later rows as the uninterrupted run (timing columns aside, see is_timing_column()).
@@ -9,6 +22,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -285,9 +299,11 @@ int train(const ExperimentInputs &in, bool resume) {
     train_batches = st.train_batches;
     total_before = st.total_time_s;
     if (w.writes()) csv.resume(csv_path, static_cast<size_t>(start_epoch));
-    log_info("resuming '" + run_dir + "' after epoch " + std::to_string(st.epoch));
+    log_info("resuming '" + run_dir + "' after epoch " + std::to_string(st.epoch + 1) + "/" +
+             std::to_string(cfg.epochs) + " (its progress.csv row epoch=" + std::to_string(st.epoch) + ")");
   } else if (w.writes()) {
-    if (!resume && !read_latest(run_dir).empty()) log_warn("replacing the earlier run in '" + run_dir + "'");
+    if (!resume && (!read_latest(run_dir).empty() || fs::exists(csv_path)))
+      log_warn("replacing the earlier run in '" + run_dir + "'");
     clear_checkpoints(run_dir);
     write_file_atomic((fs::path(run_dir) / "config.yaml").string(), in.resolved_yaml);
     csv.create(csv_path);
@@ -372,7 +388,7 @@ int train(const ExperimentInputs &in, bool resume) {
       const std::string name = metrics[k].name ? metrics[k].name : "";
       bool taken = name.empty();
       for (const auto &[n, v] : row) taken = taken || n == name;
-      if (!taken && !is_timing_column(name)) row.push_back({name, metrics[k].value});
+      if (!taken) row.push_back({name, metrics[k].value});
     }
     const double epoch_s = seconds_since(epoch_t0);
     const double total_s = total_before + seconds_since(run_t0);

@@ -202,6 +202,12 @@ int main(int argc, char **argv) {
   app.add_flag("-v,--verbose", verbose, "show debug log lines");
   app.require_subcommand(1);
   app.fallthrough();  // -v works after the subcommand too
+  app.failure_message([](const CLI::App *, const CLI::Error &e) {
+    return std::string("aacher: error: ") + e.what() + " (see --help)\n";
+  });
+  app.footer("Plugins are searched in AACHER_PLUGIN_PATH (colon-separated folders or files), then " AACHER_BUILD_PLUGIN_DIR
+             " and " AACHER_SOURCE_PLUGIN_DIR ".\nExit status: 0 success, 1 runtime failure or failed check, 2 usage or "
+             "config error.");
 
   bool json = false;
   auto *plugins = app.add_subcommand("plugins", "list the plugin libraries found, their descriptors and schemas");
@@ -209,26 +215,32 @@ int main(int argc, char **argv) {
 
   std::string check_file, check_id;
   auto *check = app.add_subcommand("check-plugin", "run the conformance checks on a plugin library");
-  check->add_option("FILE", check_file, "the plugin library (.so)")->required();
-  check->add_option("--id", check_id, "check only this descriptor");
+  check->add_option("FILE", check_file, "the plugin library (.so)")->required()->type_name("FILE");
+  check->add_option("--id", check_id, "check only this descriptor")->type_name("ID");
 
   RunOptions ro;
   auto add_sets = [&ro](CLI::App *sub) {
     sub->add_option("--set", ro.sets, "override a setting: section.key=value (repeatable), e.g. agent.actors=10")
+        ->type_name("SECTION.KEY=VALUE")
         ->allow_extra_args(false)  // one value per --set, so CONFIG after it stays positional
         ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
   };
   auto *train = app.add_subcommand("train", "train an agent on an env as the config says");
-  train->add_option("CONFIG", ro.config, "the experiment config (YAML)");
+  train->add_option("CONFIG", ro.config, "the experiment config (YAML)")->type_name("CONFIG");
   add_sets(train);
-  train->add_option("--resume", ro.resume, "continue the run in RUN_DIR from its last complete epoch (uses RUN_DIR/config.yaml)");
-  train->add_option("--run-dir", ro.run_dir, "write the results here instead of the config's run_dir");
+  train->add_option("--resume", ro.resume, "continue the run in RUN_DIR from its last complete epoch (uses RUN_DIR/config.yaml)")
+      ->type_name("RUN_DIR");
+  train->add_option("--run-dir", ro.run_dir, "write the results here instead of the config's run_dir")
+      ->type_name("DIR");
   train->add_option("--threads", ro.threads, "worker threads (sets train.agent_threads and train.rollout_threads)")
+      ->type_name("N")
       ->check(CLI::Range(1, 256));
 
   auto *eval = app.add_subcommand("eval", "run test episodes with a saved agent and print the metrics");
-  eval->add_option("CONFIG", ro.config, "the experiment config (YAML), e.g. RUN_DIR/config.yaml")->required();
-  eval->add_option("--checkpoint", ro.checkpoint, "the agent checkpoint to load")->required();
+  eval->add_option("CONFIG", ro.config, "the experiment config (YAML), e.g. RUN_DIR/config.yaml")
+      ->required()
+      ->type_name("CONFIG");
+  eval->add_option("--checkpoint", ro.checkpoint, "the agent checkpoint to load")->required()->type_name("PATH");
   add_sets(eval);
 
   try {

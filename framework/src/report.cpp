@@ -409,9 +409,9 @@ int run_report(const ReportOptions &o) {
     std::string md = "# Results: " + o.dir + "\n\n";
     md += std::to_string(runs.size()) + " runs. Each cell: our mean over seeds \u00b1 standard error at epoch " +
           std::to_string(main_epoch) + (o.epoch >= 0 ? "" : " (the last epoch every seed of the cell reached)") +
-          (votes.size() > 1 ? ", cells marked @E at epoch E instead" : "") + "; in parentheses the paper's Table 1 (its 25th epoch, mean of 20 "
-          "runs) where the setting and env match. progress.csv counts epochs from 0, so the paper's 25th epoch is "
-          "our epoch 24.\n";
+          (votes.size() > 1 ? ", cells marked @E at epoch E instead" : "") +
+          "; in parentheses the paper's Table 1 (its 25th epoch, mean of 20 runs) where the setting and env match. "
+          "progress.csv counts epochs from 0, so the paper's 25th epoch is our epoch 24.\n";
     auto header = [&] {
       std::string h = "\n| Setting |", rule = "|---|";
       for (const std::string &e : envs) {
@@ -498,7 +498,7 @@ int run_report(const ReportOptions &o) {
           "}\n";
     gp += "set output '" + stem + ".png'\n";
     gp += "set multiplot layout 1,3 title " + gp_quote(env + " (mean over seeds, band: min-max)") + "\n";
-    gp += "set grid\nset key bottom right\nset xlabel 'epoch'\nset style fill transparent solid 0.2 noborder\n";
+    gp += "set grid\nset key below horizontal\nset xlabel 'epoch'\nset style fill transparent solid 0.2 noborder\n";
     const int col[kMetricCount] = {2, 5, 8};
     for (int m = 0; m < kMetricCount; ++m) {
       gp += "set title " + gp_quote(std::string(kMetrics[m].title)) + "\nset ylabel " +

@@ -305,6 +305,10 @@ pid_t spawn(const std::vector<std::string> &argv, const std::string &dir, std::s
     ::setpgid(0, 0);
     ::prctl(PR_SET_PDEATHSIG, SIGTERM);
     if (::getppid() != parent) ::_exit(126);
+    // The sweep forwards SIGINT/SIGTERM, so the run must act on them even where the sweep inherited them
+    // ignored (a `cmd &` in a script ignores SIGINT).
+    ::signal(SIGINT, SIG_DFL);
+    ::signal(SIGTERM, SIG_DFL);
     sigset_t none;
     sigemptyset(&none);
     pthread_sigmask(SIG_SETMASK, &none, nullptr);

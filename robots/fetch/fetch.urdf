@@ -14,10 +14,10 @@
     <collision><origin xyz="0.06 0 0.06" rpy="0 1.5707963 0"/><geometry><cylinder radius="0.06" length="0.12"/></geometry></collision>
   </link>
   <link name="shoulder_lift_link">
-    <inertial><origin xyz="0.1095 0 0" rpy="0 0 0"/><mass value="2.6"/><inertia ixx="0.0039325" ixy="0" ixz="0" iyy="0.0123578" iyz="0" izz="0.0123578"/></inertial>
+    <inertial><origin xyz="0.125 0 0" rpy="0 0 0"/><mass value="2.6"/><inertia ixx="0.0039325" ixy="0" ixz="0" iyy="0.0155079" iyz="0" izz="0.0155079"/></inertial>
     <visual><geometry><mesh filename="package://fetch/meshes/shoulder_lift_link.stl"/></geometry><material name="blue"><color rgba="0.1 0.3 0.7 1"/></material></visual>
     <collision><origin xyz="0 0 0" rpy="1.5707963 0 0"/><geometry><cylinder radius="0.065" length="0.13"/></geometry></collision>
-    <collision><origin xyz="0.1095 0 0" rpy="0 1.5707963 0"/><geometry><cylinder radius="0.055" length="0.219"/></geometry></collision>
+    <collision><origin xyz="0.125 0 0" rpy="0 1.5707963 0"/><geometry><cylinder radius="0.055" length="0.25"/></geometry></collision>
   </link>
   <link name="upperarm_roll_link">
     <inertial><origin xyz="0.0665 0 0" rpy="0 0 0"/><mass value="2.3"/><inertia ixx="0.00347875" ixy="0" ixz="0" iyy="0.00512977" iyz="0" izz="0.00512977"/></inertial>
@@ -25,10 +25,10 @@
     <collision><origin xyz="0.0665 0 0" rpy="0 1.5707963 0"/><geometry><cylinder radius="0.055" length="0.133"/></geometry></collision>
   </link>
   <link name="elbow_flex_link">
-    <inertial><origin xyz="0.0985 0 0" rpy="0 0 0"/><mass value="2.1"/><inertia ixx="0.002625" ixy="0" ixz="0" iyy="0.00810408" iyz="0" izz="0.00810408"/></inertial>
+    <inertial><origin xyz="0.115 0 0" rpy="0 0 0"/><mass value="2.1"/><inertia ixx="0.002625" ixy="0" ixz="0" iyy="0.01057" iyz="0" izz="0.01057"/></inertial>
     <visual><geometry><mesh filename="package://fetch/meshes/elbow_flex_link.stl"/></geometry><material name="blue"><color rgba="0.1 0.3 0.7 1"/></material></visual>
     <collision><origin xyz="0 0 0" rpy="1.5707963 0 0"/><geometry><cylinder radius="0.06" length="0.12"/></geometry></collision>
-    <collision><origin xyz="0.0985 0 0" rpy="0 1.5707963 0"/><geometry><cylinder radius="0.05" length="0.197"/></geometry></collision>
+    <collision><origin xyz="0.115 0 0" rpy="0 1.5707963 0"/><geometry><cylinder radius="0.05" length="0.23"/></geometry></collision>
   </link>
   <link name="forearm_roll_link">
     <inertial><origin xyz="0.06225 0 0" rpy="0 0 0"/><mass value="1.6"/><inertia ixx="0.002" ixy="0" ixz="0" iyy="0.0030667" iyz="0" izz="0.0030667"/></inertial>
@@ -72,7 +72,7 @@
   </joint>
   <joint name="upperarm_roll_joint" type="continuous">
     <parent link="shoulder_lift_link"/><child link="upperarm_roll_link"/>
-    <origin xyz="0.219 0 0" rpy="0 0 0"/><axis xyz="1 0 0"/><limit effort="100" velocity="6.28"/><dynamics damping="0.5"/>
+    <origin xyz="0.25 0 0" rpy="0 0 0"/><axis xyz="1 0 0"/><limit effort="100" velocity="6.28"/><dynamics damping="0.5"/>
   </joint>
   <joint name="elbow_flex_joint" type="revolute">
     <parent link="upperarm_roll_link"/><child link="elbow_flex_link"/>
@@ -80,7 +80,7 @@
   </joint>
   <joint name="forearm_roll_joint" type="continuous">
     <parent link="elbow_flex_link"/><child link="forearm_roll_link"/>
-    <origin xyz="0.197 0 0" rpy="0 0 0"/><axis xyz="1 0 0"/><limit effort="100" velocity="6.28"/><dynamics damping="0.5"/>
+    <origin xyz="0.23 0 0" rpy="0 0 0"/><axis xyz="1 0 0"/><limit effort="100" velocity="6.28"/><dynamics damping="0.5"/>
   </joint>
   <joint name="wrist_flex_joint" type="revolute">
     <parent link="forearm_roll_link"/><child link="wrist_flex_link"/>
@@ -96,11 +96,11 @@
   </joint>
   <joint name="l_gripper_finger_joint" type="prismatic">
     <parent link="gripper_link"/><child link="l_gripper_finger_link"/>
-    <origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 1 0"/><limit lower="0" upper="0.05" effort="60" velocity="0.5"/><dynamics damping="1"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 1 0"/><limit lower="0" upper="0.05" effort="200" velocity="0.5"/><dynamics damping="1"/>
   </joint>
   <joint name="r_gripper_finger_joint" type="prismatic">
     <parent link="gripper_link"/><child link="r_gripper_finger_link"/>
-    <origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 -1 0"/><limit lower="0" upper="0.05" effort="60" velocity="0.5"/><dynamics damping="1"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 -1 0"/><limit lower="0" upper="0.05" effort="200" velocity="0.5"/><dynamics damping="1"/>
   </joint>
   <joint name="grip_site_joint" type="fixed">
     <parent link="gripper_link"/><child link="grip_site"/>

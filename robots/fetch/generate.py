@@ -115,12 +115,13 @@ GREY = ("grey", (0.6, 0.6, 0.62, 1))
 BLUE = ("blue", (0.1, 0.3, 0.7, 1))
 DARK = ("dark", (0.2, 0.2, 0.22, 1))
 
-# Fetch's link offsets (x along the arm), metres.
+# Fetch's link offsets (x along the arm), metres; the upper arm and forearm are 3 cm longer than Fetch's so the
+# gripper, pointing down, covers the whole goal region of the tasks without nearing the straight-arm singularity.
 PAN_HEIGHT = 0.96          # shoulder pan axis above the floor (pedestal + torso)
 LIFT = (0.117, 0, 0.06)    # pan -> lift
-UPPER = 0.219              # lift -> upperarm roll
+UPPER = 0.25               # lift -> upperarm roll (Fetch: 0.219)
 ELBOW = 0.133              # upperarm roll -> elbow flex
-FORE = 0.197               # elbow flex -> forearm roll
+FORE = 0.23                # elbow flex -> forearm roll (Fetch: 0.197)
 WRIST = 0.1245             # forearm roll -> wrist flex
 ROLL = 0.1385              # wrist flex -> wrist roll
 GRIP = 0.16645             # wrist roll -> gripper_link (the finger centre)
@@ -203,7 +204,7 @@ def main():
                      visual("%s_gripper_finger_link.stl" % side, DARK) + col_box(c, FINGER) + "  </link>\n")
         joints.append('  <joint name="%s_gripper_finger_joint" type="prismatic">\n    <parent link="gripper_link"/>'
                       '<child link="%s_gripper_finger_link"/>\n    <origin xyz="0 0 0" rpy="0 0 0"/>'
-                      '<axis xyz="0 %d 0"/><limit lower="0" upper="%.6g" effort="60" velocity="0.5"/>'
+                      '<axis xyz="0 %d 0"/><limit lower="0" upper="%.6g" effort="200" velocity="0.5"/>'
                       '<dynamics damping="1"/>\n  </joint>\n' % (side, side, sign, FINGER_TRAVEL))
 
     # The grip site: the point between the fingers that the tasks control and observe (no mass, no shape).

@@ -6,6 +6,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -163,7 +164,9 @@ EnvShape point_env(uint32_t T) {
 TEST(Mlp, GradientsMatchFiniteDifferences) { check_mlp_gradients(false); }
 TEST(Mlp, GradientsMatchFiniteDifferencesWithLayerNorm) { check_mlp_gradients(true); }
 
-TEST(Mlp, LayerNormNormalisesEachSample) {
+TEST(Mlp, LayerNormMakesHiddenLayersScaleInvariant) {
+  // With LayerNorm after the first Linear, scaling a sample's input by a positive factor (and zero first-layer
+  // biases, as initialised) leaves every output unchanged, up to LayerNorm's eps.
   EnsembleMlp net(1, MlpShape{4, 1, {16}, true});
   Rng rng(3);
   std::vector<float> p(net.size()), x(4 * 3);
@@ -171,13 +174,19 @@ TEST(Mlp, LayerNormNormalisesEachSample) {
   for (float &v : x) v = 3.0f * rng.normal() + 2.0f;
   auto tr = net.make_trace(3);
   net.forward(0, p.data(), x.data(), 3, tr);
-  // Gain 1, bias 0: the hidden activation is relu(xhat), and xhat has mean 0, variance 1 per column, so
-  // recomputing it from the ReLU output is not possible; check instead that outputs are finite and that
-  // scaling the input by a positive factor leaves the output unchanged (LayerNorm is scale invariant up to eps).
-  const float out1 = net.output(0, tr)[1];
+  const std::vector<float> out1(net.output(0, tr), net.output(0, tr) + 3);
   for (float &v : x) v *= 10.0f;
   net.forward(0, p.data(), x.data(), 3, tr);
-  EXPECT_NEAR(net.output(0, tr)[1], out1, 1e-3f);
+  for (int b = 0; b < 3; ++b) EXPECT_NEAR(net.output(0, tr)[b], out1[b], 1e-3f);
+  EnsembleMlp plain(1, MlpShape{4, 1, {16}, false});  // and without LayerNorm it is not
+  std::vector<float> q(plain.size());
+  plain.init(q.data(), rng);
+  auto tq = plain.make_trace(3);
+  plain.forward(0, q.data(), x.data(), 3, tq);
+  const float big = plain.output(0, tq)[0];
+  for (float &v : x) v /= 10.0f;
+  plain.forward(0, q.data(), x.data(), 3, tq);
+  EXPECT_GT(std::fabs(big - plain.output(0, tq)[0]), 1e-2f);
 }
 
 TEST(Adam, MatchesHandComputedSteps) {
@@ -426,7 +435,10 @@ TEST(Learner, StoreEpisodesUpdatesTheNormaliserFromHerSamples) {
 }
 
 TEST(Learner, SameSeedGivesIdenticalParameters) {
-  auto run = [](uint32_t threads, uint64_t seed) {
+  // Each run also shifts the heap, so buffer addresses (and their alignment) differ between runs.
+  std::vector<std::unique_ptr<char[]>> shifts;
+  auto run = [&](uint32_t threads, uint64_t seed) {
+    shifts.emplace_back(new char[24 * shifts.size() + 8]);
     point_task::Reward reward;
     LearnerConfig cfg = small_config(3, 3);
     cfg.threads = threads;
@@ -442,6 +454,7 @@ TEST(Learner, SameSeedGivesIdenticalParameters) {
   const auto a = run(2, 42), b = run(2, 42), c = run(1, 42), d = run(2, 43);
   ASSERT_EQ(a.size(), b.size());
   EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(float)), 0);
+  for (int rep = 0; rep < 5; ++rep) EXPECT_EQ(run(2, 42), a) << rep;
   EXPECT_EQ(std::memcmp(a.data(), c.data(), a.size() * sizeof(float)), 0);  // thread count does not matter either
   EXPECT_NE(std::memcmp(a.data(), d.data(), a.size() * sizeof(float)), 0);
 }

@@ -312,6 +312,25 @@ TEST(Env, GravityWithServosOff) {
   EXPECT_GT(moved, 0.05);
 }
 
+TEST(Env, KinematicModeIsTheAuthorsEnv) {
+  Overrides o;
+  o.b["physics"] = false;
+  Env e("AuboReachFixed", o);
+  ASSERT_NE(e.env, nullptr) << e.error;
+  e.reset(4);
+  std::vector<double> q(e.ag.begin(), e.ag.end());
+  uint64_t rs = 3;
+  for (int t = 0; t < 20; ++t) {
+    const std::vector<float> a = action(rs);
+    const aacher_step_result r = e.step(a);
+    if (r.truncated) break;
+    for (int j = 0; j < 4; ++j) {
+      q[j] = std::clamp(q[j] + 0.05 * static_cast<double>(a[j]), -1.7, 1.7);
+      EXPECT_EQ(e.ag[j], static_cast<float>(q[j]));
+    }
+  }
+}
+
 TEST(Env, BadSettingsGiveClearErrors) {
   Overrides o;
   o.s["urdf"] = "/nonexistent/aubo.urdf";

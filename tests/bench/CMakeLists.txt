@@ -15,3 +15,16 @@ if(TARGET bench_aubo_steps)  # owner: aubo helper. Loads the plugin as a host do
   target_compile_definitions(bench_aubo_steps PRIVATE AUBO_PLUGIN="$<TARGET_FILE:simbody_aubo>")
   add_dependencies(bench_aubo_steps simbody_aubo)
 endif()
+if(TARGET bench_fetch_steps)  # owner: fetch helper. Loads bullet_fetch.so as a host does.
+  if(TARGET bullet_fetch)
+    target_link_libraries(bench_fetch_steps PRIVATE aacher_sdk ${CMAKE_DL_LIBS})
+    target_compile_definitions(bench_fetch_steps PRIVATE BULLET_FETCH_PLUGIN="$<TARGET_FILE:bullet_fetch>")
+    add_dependencies(bench_fetch_steps bullet_fetch)
+  else()
+    set_target_properties(bench_fetch_steps PROPERTIES EXCLUDE_FROM_ALL ON)
+  endif()
+endif()
+# GCC 12 false positives inside Eigen 3.4's AVX-512 kernels (see agents/core/CMakeLists.txt).
+if(TARGET bench_update AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(bench_update PRIVATE -Wno-maybe-uninitialized)
+endif()

@@ -1,11 +1,12 @@
 // Updates per second of the learning core: one update = one HER batch sampled, critic + actor gradients,
-// both Adam steps. Push-sized inputs (obs 25, goal 3, action 4), batch 256, 3 x 256 hidden with LayerNorm.
-//   bench_update --benchmark_filter=A10C10
+// both Adam steps. Push-sized inputs (obs 25, goal 3, action 4), batch 256, 3 x 256 hidden with LayerNorm;
+// members = D = P (A1C1, A10C10, A20C20), threads 1 and 2. BM_Gemm256 is DESIGN.md's yardstick, measured in
+// the same run. On a shared machine run it with repetitions and read the _min rows:
+//   bench_update --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
 #include <Eigen/Core>
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <vector>
 
@@ -76,35 +77,11 @@ void BM_Update(benchmark::State &state) {
   }
   learner.train(2);  // warm up (first-touch of buffers, Eigen's blocking)
 
-  // The other helpers on this 2-core machine load it, so absolute times vary several-fold from minute to
-  // minute. Each iteration therefore also times (untimed for the benchmark) dense 256^3 GEMMs of the same
-  // FLOP count as one update, on one thread: vs_gemm = update time / that time is robust to the load, and
-  // ms_at_140 = vs_gemm * flops / 140 GFLOP/s projects the update onto the idle machine's GEMM speed.
+  for (auto _ : state) learner.train(1);
+  state.SetItemsProcessed(state.iterations());  // items_per_second = updates/s
   const double flops = update_flops(cfg, env);
-  const int gemms = std::max(1, int(std::lround(flops / (2.0 * 256 * 256 * 256))));
-  Eigen::MatrixXf a = Eigen::MatrixXf::Random(256, 256), b = Eigen::MatrixXf::Random(256, 256), c(256, 256);
-  double update_s = 0.0, gemm_s = 0.0;
-  for (auto _ : state) {
-    const auto t0 = std::chrono::steady_clock::now();
-    learner.train(1);
-    const auto t1 = std::chrono::steady_clock::now();
-    state.PauseTiming();
-    for (int k = 0; k < gemms; ++k) {
-      c.noalias() = a * b;
-      benchmark::DoNotOptimize(c.data());
-    }
-    const auto t2 = std::chrono::steady_clock::now();
-    state.ResumeTiming();
-    update_s += std::chrono::duration<double>(t1 - t0).count();
-    gemm_s += std::chrono::duration<double>(t2 - t1).count();
-  }
-  state.SetItemsProcessed(state.iterations());
-  const double gemm_flops = gemms * 2.0 * 256 * 256 * 256;
-  const double vs_gemm = (update_s / flops) / (gemm_s / gemm_flops);  // per-FLOP time ratio
   state.counters["GFLOP"] = flops * 1e-9;
-  state.counters["gemm_GFLOP/s"] = gemm_flops * double(state.iterations()) / gemm_s * 1e-9;
-  state.counters["vs_gemm"] = vs_gemm;
-  state.counters["ms_at_140"] = vs_gemm * flops / 140e9 * 1e3;
+  state.counters["GFLOP/s"] = benchmark::Counter(flops * 1e-9 * double(state.iterations()), benchmark::Counter::kIsRate);
 }
 
 // The yardstick: one dense 256 x 256 x 256 float GEMM (DESIGN.md section 7: about 135-150 GFLOP/s).
@@ -130,6 +107,8 @@ BENCHMARK(BM_Update)
     ->Args({20, 1})
     ->Args({20, 2})
     ->Unit(benchmark::kMillisecond)
-    ->UseRealTime();
+    ->UseRealTime()
+    // On a loaded machine the fastest repetition is the best estimate of the unloaded time.
+    ->ComputeStatistics("min", [](const std::vector<double> &v) { return *std::min_element(v.begin(), v.end()); });
 
 BENCHMARK_MAIN();

@@ -356,6 +356,7 @@ TEST(Checkpoint, CommitKeepsTheLastTwoEpochsAndChecksTheAgentFile) {
     commit_checkpoint(run, sample_state(e));
   }
   std::ofstream(fs::path(checkpoints_dir(run)) / "epoch_0009.agent.tmp") << "left by a kill";
+  std::ofstream(fs::path(checkpoints_dir(run)) / "epoch_0004.state.tmp") << "left by a kill";
   std::ofstream(fs::path(checkpoints_dir(run)) / (checkpoint_stem(4) + ".agent")) << "agent state 4";
   commit_checkpoint(run, sample_state(4));
   std::set<std::string> names;
@@ -568,6 +569,17 @@ TEST(Train, ResumeFromAnEarlierCheckpointGivesTheSameCsv) {
   // Resuming a complete run does nothing and keeps the CSV.
   ASSERT_EQ(cut.train(true), 0);
   EXPECT_EQ(reproducible(progress_of(cut.run_dir)), reproducible(progress_of(whole.run_dir)));
+}
+
+TEST(Train, ResumeBeforeTheFirstCheckpointStartsOver) {
+  Experiment whole, early;
+  whole.run_dir = work_dir("whole");
+  early.run_dir = work_dir("early");
+  ASSERT_EQ(whole.train(), 0);
+  fs::create_directories(early.run_dir);
+  std::ofstream(fs::path(early.run_dir) / "progress.csv") << "epoch,test/succ";  // killed in epoch 0
+  ASSERT_EQ(early.train(true), 0);
+  EXPECT_EQ(reproducible(progress_of(early.run_dir)), reproducible(progress_of(whole.run_dir)));
 }
 
 TEST(Train, ResumeRefusesACorruptedOrTruncatedHostState) {

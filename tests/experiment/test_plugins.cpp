@@ -47,7 +47,8 @@ struct PointReward : aacher::sdk::GoalReward {
 class Point : public aacher::sdk::GoalEnv {
  public:
   Point(const aacher::sdk::Settings &s)
-      : terminate_(s.get_bool("terminate_at_success")), delay_us_(s.get_int("step_delay_us")) {
+      : terminate_(s.get_bool("terminate_at_success")), delay_us_(s.get_int("step_delay_us")),
+        spin_us_(s.get_int("step_spin_us")) {
     specs_[0] = {"observation", AACHER_DTYPE_F32, 1, {kDim}, nullptr, nullptr};
     specs_[1] = {"achieved_goal", AACHER_DTYPE_F32, 1, {kDim}, nullptr, nullptr};
     specs_[2] = {"desired_goal", AACHER_DTYPE_F32, 1, {kDim}, nullptr, nullptr};
@@ -73,6 +74,11 @@ class Point : public aacher::sdk::GoalEnv {
   void step(const float *a, float *const *obs, aacher_step_result &r) override {
     if (done_) throw Error(AACHER_INVALID_ARGUMENT, "step after the episode ended");
     if (delay_us_ > 0) std::this_thread::sleep_for(std::chrono::microseconds(delay_us_));
+    if (spin_us_ > 0) {  // CPU work standing in for a physics step
+      const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(spin_us_);
+      while (std::chrono::steady_clock::now() < until) {
+      }
+    }
     for (uint32_t k = 0; k < kDim; ++k) p_[k] = std::clamp(p_[k] + kStep * std::clamp(a[k], -1.0f, 1.0f), -1.5f, 1.5f);
     ++t_;
     const bool success = distance(p_, g_, kDim) <= kReach;
@@ -89,7 +95,7 @@ class Point : public aacher::sdk::GoalEnv {
     for (uint32_t k = 0; k < kDim; ++k) obs[0][k] = obs[1][k] = p_[k], obs[2][k] = g_[k];
   }
   bool terminate_;
-  int64_t delay_us_;
+  int64_t delay_us_, spin_us_;
   float low_[kDim] = {-1, -1}, high_[kDim] = {1, 1};
   aacher_tensor_spec specs_[3];
   aacher_env_spec spec_{};
@@ -289,6 +295,7 @@ const aacher_param kPointParams[] = {
     aacher::sdk::param_int("max_steps", 12, 1, 1000, "episode time limit (steps)"),
     aacher::sdk::param_bool("terminate_at_success", false, "end the episode (terminated) on reaching the goal"),
     aacher::sdk::param_int("step_delay_us", 0, 0, 1000000, "sleep per step, to slow a run down (microseconds)"),
+    aacher::sdk::param_int("step_spin_us", 0, 0, 1000000, "busy CPU time per step, for throughput checks (microseconds)"),
 };
 const aacher_param kLinearParams[] = {
     aacher::sdk::param_float("noise", 0.5, 0, 10, "exploration noise std (action units)"),
@@ -300,9 +307,9 @@ const aacher_param kLinearParams[] = {
 const aacher::sdk::Registry &registry() {
   static const aacher::sdk::Registry r = [] {
     aacher::sdk::Registry reg;
-    reg.add_env({"ExpPoint", nullptr, nullptr, "1.0.0", "test goal env: a point moved to a goal", kPointParams, 3, 0},
+    reg.add_env({"ExpPoint", nullptr, nullptr, "1.0.0", "test goal env: a point moved to a goal", kPointParams, 4, 0},
                 [](const aacher_host *, const aacher::sdk::Settings &s) { return std::make_unique<Point>(s); });
-    reg.add_env({"ExpPlain", nullptr, nullptr, "1.0.0", "test env without the goal extension", kPointParams, 3, 0},
+    reg.add_env({"ExpPlain", nullptr, nullptr, "1.0.0", "test env without the goal extension", kPointParams, 4, 0},
                 [](const aacher_host *, const aacher::sdk::Settings &s) { return std::make_unique<Plain>(s); });
     reg.add_agent({"ExpLinear", nullptr, nullptr, "1.0.0", "test agent: linear model, tiny state", kLinearParams, 4, 0},
                   [](const aacher_host *, const aacher::sdk::Settings &s) { return std::make_unique<Linear>(s); });

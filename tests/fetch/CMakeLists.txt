@@ -2,11 +2,6 @@
 if(NOT TARGET bullet_fetch)
   return()
 endif()
-add_executable(probe_fetch probe_fetch.cpp)
-target_link_libraries(probe_fetch PRIVATE aacher_sdk ${CMAKE_DL_LIBS})
-target_compile_definitions(probe_fetch PRIVATE BULLET_FETCH_PLUGIN="$<TARGET_FILE:bullet_fetch>")
-add_dependencies(probe_fetch bullet_fetch)
-
 add_executable(test_fetch test_fetch.cpp)
 target_link_libraries(test_fetch PRIVATE aacher_sdk GTest::gtest_main ${CMAKE_DL_LIBS})
 target_compile_definitions(test_fetch PRIVATE BULLET_FETCH_PLUGIN="$<TARGET_FILE:bullet_fetch>")

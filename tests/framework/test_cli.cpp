@@ -107,6 +107,18 @@ TEST(Cli, CheckPluginPassesGoodAndFailsBrokenWithReason) {
   EXPECT_THAT(r.out, HasSubstr("FAIL BrokenSeed/determinism: two episodes from reset(seed="));
   EXPECT_THAT(r.out, HasSubstr("PASS BrokenSeed/reward_matches_compute_reward\n"));
 
+  EXPECT_THAT(r.out, HasSubstr("FAIL BrokenLimit/time_limit: step 10 (= max_episode_steps) did not set truncated"));
+  EXPECT_THAT(r.out, HasSubstr("FAIL BrokenLimit/step_after_end_refused: step() after the episode ended (step 10) returned AACHER_OK"));
+  EXPECT_THAT(r.out, HasSubstr("PASS BrokenLimit/determinism\n"));
+  EXPECT_THAT(r.out, HasSubstr("FAILED: 5 of "));
+  EXPECT_THAT(r.out, HasSubstr("PASS BrokenSeed/time_limit\n"));
+  EXPECT_THAT(r.out, HasSubstr("PASS BrokenSeed/step_after_end_refused\n"));
+
+  // A crash is a FAIL line, and the descriptors after it are still checked.
+  EXPECT_THAT(r.out, HasSubstr("PASS BrokenCrash/reset_writes_observations\n"));
+  EXPECT_THAT(r.out, HasSubstr("FAIL BrokenCrash/no_crash: the plugin crashed (signal 6, Aborted) after 'BrokenCrash/reset_writes_observations'"));
+  EXPECT_THAT(r.out, HasSubstr("PASS BrokenLimit/create\n"));
+
   r = aacher(std::string("check-plugin --id BrokenSeed ") + FW_BROKEN);
   EXPECT_EQ(r.code, 1);
   EXPECT_THAT(r.out, Not(HasSubstr("BrokenReward/")));

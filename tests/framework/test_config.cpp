@@ -52,6 +52,32 @@ TEST(ConfigUnit, EditDistanceAndClosest) {
   EXPECT_EQ(closest_match("zzzzzzzz", {"actors", "gamma"}), "");
 }
 
+TEST(ConfigUnit, SettingsStoreOwnsItsValuesThroughCopiesAndMoves) {
+  const double list[] = {1.5, 2.5};
+  SettingsStore a;
+  aacher_value v{};
+  v.type = AACHER_PARAM_STRING;
+  v.s = "a string long enough to live on the heap, not in the small-string buffer";
+  a.add("name", v);
+  v = aacher_value{};
+  v.type = AACHER_PARAM_FLOAT_LIST;
+  v.list = list;
+  v.list_len = 2;
+  a.add("list", v);
+  SettingsStore b = a;  // copy
+  SettingsStore c = std::move(a);
+  SettingsStore d;
+  d = b;
+  for (const SettingsStore *s : {&b, &c, &d}) {
+    ASSERT_EQ(s->view()->count, 2u);
+    EXPECT_STREQ(s->view()->items[0].key, "name");
+    EXPECT_STREQ(s->find("name")->s, "a string long enough to live on the heap, not in the small-string buffer");
+    EXPECT_NE(s->find("list")->list, list);  // its own copy
+    EXPECT_DOUBLE_EQ(s->find("list")->list[1], 2.5);
+  }
+  EXPECT_NE(b.find("name")->s, d.find("name")->s);
+}
+
 TEST(ConfigUnit, ParseOverride) {
   Override o = parse_override("agent.actors=10");
   EXPECT_EQ(o.section, "agent");

@@ -2,6 +2,7 @@
 // straight from progress.csv files (independently of report.cpp).
 #pragma once
 
+#include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -132,6 +133,24 @@ inline void check_summary(const std::string &summary_csv,
     }
   }
   EXPECT_EQ(rows.size(), expected_rows);
+}
+
+// Waits for `pid` up to `seconds`; kills it (and fails) when it is still running then. Returns its wait status.
+inline int wait_for(pid_t pid, int seconds) {
+  int st = 0;
+  for (int k = 0; k < seconds * 50; ++k) {
+    const pid_t r = ::waitpid(pid, &st, WNOHANG);
+    if (r == pid) return st;
+    if (r < 0) {
+      ADD_FAILURE() << "waitpid failed";
+      return -1;
+    }
+    ::usleep(20000);
+  }
+  ADD_FAILURE() << "process " << pid << " still running after " << seconds << " s: killed";
+  ::kill(pid, SIGKILL);
+  ::waitpid(pid, &st, 0);
+  return -1;
 }
 
 // A valid PNG of non-trivial size: the 8-byte signature, an IHDR chunk first, and more than 2 KB.

@@ -77,9 +77,8 @@ TEST(EndToEnd, PointMassSweepInterruptResumeReport) {
   while (!fs::exists(first + "/checkpoints/latest") && std::chrono::steady_clock::now() < deadline)
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   ASSERT_EQ(kill(child, SIGTERM), 0);
-  int st = 0;
-  ASSERT_EQ(waitpid(child, &st, 0), child);
-  ASSERT_TRUE(WIFEXITED(st));
+  const int st = wait_for(child, 30);
+  ASSERT_TRUE(st >= 0 && WIFEXITED(st));
   EXPECT_EQ(WEXITSTATUS(st), 128 + SIGTERM) << read(first + "/stdout.log");
   const auto interrupted = nlohmann::json::parse(read(s / "out/sweep.json"));
   EXPECT_EQ(interrupted["runs"][0]["status"], "interrupted") << interrupted.dump(2);

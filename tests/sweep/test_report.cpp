@@ -98,7 +98,9 @@ TEST(Report, AggregatesTablesAndPlots) {
   check_summary(s / "runs/summary.csv", files);
 
   const std::string md = read(s / "runs/summary.md");
-  EXPECT_NE(md.find("at epoch 3 (the last epoch every seed of the cell reached)"), std::string::npos) << md;
+  EXPECT_NE(md.find("at epoch 3 (the last epoch every seed of the cell reached), cells marked @E at epoch E instead;"),
+            std::string::npos)
+      << md;
   const std::string head = "| Setting | AuboReach | Push |\n|---|---|---|\n";
   const auto f = [&](const char *env, const char *setting) { return files.at({env, setting}); };
   const std::string success =
@@ -172,4 +174,28 @@ TEST(Report, BadFolders) {
   } catch (const ConfigError &e) {
     EXPECT_NE(std::string(e.what()).find("no progress.csv under"), std::string::npos) << e.what();
   }
+}
+
+TEST(Report, SingleRunFolder) {
+  Scratch s;
+  const std::string dir = s / "run";
+  write(dir + "/config.yaml", "seed: 1\nenv:\n  id: FetchSlide\nagent:\n  id: aacher\n  actors: 20\n  critics: 20\n");
+  write(dir + "/progress.csv", "epoch,test/success_rate,test/mean_Q,test/reward\n0,0.25,-3.5,-40\n1,0.5,nan,-30\n");
+  ReportOptions o;
+  o.dir = dir;
+  o.plots = false;
+  ::testing::internal::CaptureStdout();
+  ASSERT_EQ(run_report(o), 0);
+  ::testing::internal::GetCapturedStdout();
+  const auto rows = read_rows(dir + "/summary.csv");
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[1].at("env"), "Slide");
+  EXPECT_EQ(rows[1].at("setting"), "A20C20");
+  EXPECT_EQ(rows[1].at("runs"), "1");
+  EXPECT_EQ(rows[1].at("test/success_rate/mean"), "0.5");
+  EXPECT_EQ(rows[1].at("test/success_rate/stderr"), "nan");  // one seed: no standard error
+  EXPECT_EQ(rows[1].at("test/mean_Q/mean"), "nan");          // a missing value is not a zero
+  const std::string md = read(dir + "/summary.md");
+  EXPECT_NE(md.find("| Setting | Slide |\n|---|---|\n| A20C20 | 0.500 (0.013) |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| A20C20 | \u2013 (-13.06) |"), std::string::npos) << md;
 }

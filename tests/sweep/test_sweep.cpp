@@ -148,6 +148,24 @@ TEST(LoadSweep, BadInputNamesFileAndField) {
   EXPECT_NE(e.find("not valid YAML"), std::string::npos) << e;
 }
 
+// The sweep files shipped in configs/sweeps/ load (paper_table1's base configs may not all be written yet).
+TEST(LoadSweep, RepoSweepFiles) {
+  const fs::path dir = fs::path(AACHER_SOURCE_DIR) / "configs/sweeps";
+  const SweepPlan adcp = load_sweep((dir / "aubo_reach_adcp.yaml").string());
+  EXPECT_EQ(adcp.settings, (std::vector<std::string>{"DDPG+HER", "A1C3", "A3C1", "A3C3", "A5C5", "A10C10", "A20C20"}));
+  EXPECT_EQ(adcp.runs.size(), 7u * 20u);
+  EXPECT_EQ(adcp.runs[20].dir, "runs/sweeps/aubo_reach_adcp/aubo_reach_ddpg_her/A1C3/seed_1");
+  EXPECT_EQ(load_sweep((dir / "aubo_reach_adcp.yaml").string(), 3).runs.size(), 7u * 3u);
+  try {
+    const SweepPlan t1 = load_sweep((dir / "paper_table1.yaml").string());
+    EXPECT_EQ(t1.settings, (std::vector<std::string>{"DDPG+HER", "A10C10", "A20C20"}));
+    EXPECT_EQ(t1.runs.size(), 5u * 3u * 20u);
+  } catch (const ConfigError &e) {
+    if (std::string(e.what()).find("no such config file") == std::string::npos) throw;
+    GTEST_SKIP() << "paper_table1.yaml: " << e.what();
+  }
+}
+
 TEST(RunState, FromTheRunFolder) {
   Scratch s;
   const std::string d = s / "run";
@@ -226,6 +244,8 @@ TEST(Sweep, InterruptThenRestartSkipsFinishedAndResumesTheRest) {
   const pid_t child = fork();
   ASSERT_GE(child, 0);
   if (child == 0) {
+    // As under `sweep &` in a script: SIGINT ignored on entry. The runs must still stop when it is forwarded.
+    signal(SIGINT, SIG_IGN);
     int rc = 99;
     try {
       rc = run_sweep(options(file, 2));
@@ -241,11 +261,10 @@ TEST(Sweep, InterruptThenRestartSkipsFinishedAndResumesTheRest) {
          std::chrono::steady_clock::now() < deadline)
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   ASSERT_LT(std::chrono::steady_clock::now(), deadline) << "the fake runs did not reach the expected state";
-  ASSERT_EQ(kill(child, SIGTERM), 0);
-  int st = 0;
-  ASSERT_EQ(waitpid(child, &st, 0), child);
-  ASSERT_TRUE(WIFEXITED(st));
-  EXPECT_EQ(WEXITSTATUS(st), 128 + SIGTERM);
+  ASSERT_EQ(kill(child, SIGINT), 0);
+  const int st = wait_for(child, 30);
+  ASSERT_TRUE(st >= 0 && WIFEXITED(st));
+  EXPECT_EQ(WEXITSTATUS(st), 128 + SIGINT);
 
   nlohmann::json j = sweep_json(s);
   std::map<std::string, std::string> status;

@@ -1,5 +1,7 @@
 #include "aacher/learning/mlp.hpp"
 
+#include "gemm.hpp"
+
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
@@ -101,7 +103,7 @@ void EnsembleMlp::forward(uint32_t m, const float *params, const float *x, uint3
     Mat A(base + L.act * C, L.out, batch);
     // Start from the bias and accumulate the product: Eigen's `=` would first zero A anyway.
     A.colwise() = CVec(p + L.b, L.out);
-    A.noalias() += W * X;
+    detail::gemm(false, false, L.out, batch, L.in, W.data(), L.out, X.data(), L.in, A.data(), L.out);
     if (hidden && L.rstd) {
       Mat xhat(base + L.xhat * C, L.out, batch);
       RowVec rstd(base + L.rstd * C, batch);
@@ -157,17 +159,22 @@ void EnsembleMlp::backward(uint32_t m, const float *params, const float *x, Trac
     CMat DZ(dz, L.out, ncols);
     if (g) {
       CMat X(in, L.in, ncols);
-      Mat(g + L.w, L.out, L.in).noalias() = DZ * X.transpose();
+      Mat dW(g + L.w, L.out, L.in);
+      dW.setZero();
+      detail::gemm(false, true, L.out, L.in, ncols, DZ.data(), L.out, X.data(), L.in, dW.data(), L.out);
       Vec(g + L.b, L.out) = DZ.rowwise().sum();
     }
     CMat W(p + L.w, L.out, L.in);
     if (l > 0) {
       Mat DX(s[next], L.in, ncols);
-      DX.noalias() = W.transpose() * DZ;
+      DX.setZero();
+      detail::gemm(true, false, L.in, ncols, L.out, W.data(), L.out, DZ.data(), L.out, DX.data(), L.in);
       dz = s[next];
       next ^= 1;
     } else if (dx) {
-      Mat(dx, L.in, ncols).noalias() = W.transpose() * DZ;
+      Mat DX(dx, L.in, ncols);
+      DX.setZero();
+      detail::gemm(true, false, L.in, ncols, L.out, W.data(), L.out, DZ.data(), L.out, DX.data(), L.in);
     }
   }
 }

@@ -1,7 +1,10 @@
 // Test fixture: envs that break the conformance rules, for `aacher check-plugin`.
 //   BrokenReward: step() reports a reward that differs from compute_reward().
 //   BrokenSeed:   reset() ignores its seed (draws the goal from a counter that keeps running).
+//   BrokenCrash:  aborts the process in its first step().
+//   BrokenLimit:  never sets truncated and keeps stepping after max_episode_steps.
 #include <cmath>
+#include <cstdlib>
 
 #include "aacher/plugin.hpp"
 
@@ -21,7 +24,9 @@ struct Reward : GoalReward {
 
 class Broken : public GoalEnv {
  public:
-  explicit Broken(bool bad_reward) : bad_reward_(bad_reward) {
+  enum Fault { kReward, kSeed, kLimit, kCrash };
+  explicit Broken(Fault fault) : bad_reward_(fault == kReward), seed_bug_(fault == kSeed), no_limit_(fault == kLimit),
+        crash_(fault == kCrash) {
     specs_[0] = {"observation", AACHER_DTYPE_F32, 1, {1}, nullptr, nullptr};
     specs_[1] = {"achieved_goal", AACHER_DTYPE_F32, 1, {1}, nullptr, nullptr};
     specs_[2] = {"desired_goal", AACHER_DTYPE_F32, 1, {1}, nullptr, nullptr};
@@ -35,13 +40,14 @@ class Broken : public GoalEnv {
   std::unique_ptr<GoalReward> make_reward() const override { return std::make_unique<Reward>(); }
   void reset(uint64_t seed, float *const *obs) override {
     static int counter = 0;  // the bug: shared state instead of the seed
-    goal_ = bad_reward_ ? static_cast<float>(seed % 7) * 0.1f : static_cast<float>(++counter % 10) * 0.1f;
+    goal_ = seed_bug_ ? static_cast<float>(++counter % 10) * 0.1f : static_cast<float>(seed % 7) * 0.1f;
     x_ = 0;
     t_ = 0;
     write(obs);
   }
   void step(const float *a, float *const *obs, aacher_step_result &r) override {
-    if (t_ >= spec_.max_episode_steps) throw Error(AACHER_INVALID_ARGUMENT, "episode over");
+    if (t_ >= spec_.max_episode_steps && !no_limit_) throw Error(AACHER_INVALID_ARGUMENT, "episode over");
+    if (crash_) std::abort();
     x_ += 0.1f * a[0];
     ++t_;
     write(obs);
@@ -50,7 +56,7 @@ class Broken : public GoalEnv {
     Reward().is_success(1, &x_, &goal_, &suc);
     r.reward = bad_reward_ ? rew + 0.5 : rew;  // the bug: a shaped reward HER cannot recompute
     r.success = suc != 0.f;
-    r.truncated = t_ >= spec_.max_episode_steps;
+    r.truncated = t_ >= spec_.max_episode_steps && !no_limit_;
   }
 
  private:
@@ -59,7 +65,7 @@ class Broken : public GoalEnv {
     obs[1][0] = x_;
     obs[2][0] = goal_;
   }
-  bool bad_reward_;
+  bool bad_reward_, seed_bug_, no_limit_, crash_;
   aacher_tensor_spec specs_[3];
   aacher_env_spec spec_{};
   float low_ = -1.f, high_ = 1.f;
@@ -71,9 +77,13 @@ const Registry &registry() {
   static const Registry r = [] {
     Registry reg;
     reg.add_env({"BrokenReward", nullptr, nullptr, "0.0.1", "test fixture: reward != compute_reward", nullptr, 0, 0},
-                [](const aacher_host *, const Settings &) { return std::make_unique<Broken>(true); });
+                [](const aacher_host *, const Settings &) { return std::make_unique<Broken>(Broken::kReward); });
     reg.add_env({"BrokenSeed", nullptr, nullptr, "0.0.1", "test fixture: reset ignores the seed", nullptr, 0, 0},
-                [](const aacher_host *, const Settings &) { return std::make_unique<Broken>(false); });
+                [](const aacher_host *, const Settings &) { return std::make_unique<Broken>(Broken::kSeed); });
+    reg.add_env({"BrokenCrash", nullptr, nullptr, "0.0.1", "test fixture: crashes in step", nullptr, 0, 0},
+                [](const aacher_host *, const Settings &) { return std::make_unique<Broken>(Broken::kCrash); });
+    reg.add_env({"BrokenLimit", nullptr, nullptr, "0.0.1", "test fixture: no time limit", nullptr, 0, 0},
+                [](const aacher_host *, const Settings &) { return std::make_unique<Broken>(Broken::kLimit); });
     return reg;
   }();
   return r;

@@ -160,7 +160,8 @@ class Learner {
   std::vector<float> pi_, target_pi_;        // per actor: action_dim x B (max_u * tanh)
   std::vector<float> ubar_, target_ubar_;    // action_dim x B
   std::vector<float> q_, y_;                 // B
-  std::vector<float> critic_dout_, actor_dout_, critic_dx_;  // 1 x B; per actor A x B; per critic in x B
+  AlignedFloats critic_dout_, actor_dout_;  // 1 x 2B; per actor A x B (reduced by Eigen: aligned)
+  std::vector<float> critic_dx_;           // per critic in x B
   std::vector<float> dubar_row_;
   // act() workspace, grown to the largest n seen.
   uint32_t act_cap_ = 0;

@@ -19,6 +19,28 @@
 
 namespace aacher::learning {
 
+// Float storage whose data() is 64-byte aligned. Eigen's vectorised reductions (LayerNorm means, bias
+// gradients) sum in an order that depends on the address modulo the packet size, so buffers that feed them
+// are aligned: the same seed then gives the same bits whatever addresses malloc returns.
+class AlignedFloats {
+ public:
+  void assign(size_t n, float value) { store_.assign(n + kPad, value), size_ = n; }
+  size_t size() const { return size_; }
+  float *data() { return align(store_.data()); }
+  const float *data() const { return align(const_cast<float *>(store_.data())); }
+  float &operator[](size_t i) { return data()[i]; }
+  const float &operator[](size_t i) const { return data()[i]; }
+
+ private:
+  static constexpr size_t kPad = 16;  // malloc gives >= 16 bytes alignment: at most 12 floats to skip
+  static float *align(float *p) {
+    const auto a = reinterpret_cast<uintptr_t>(p);
+    return reinterpret_cast<float *>((a + 63) & ~uintptr_t(63));
+  }
+  std::vector<float> store_;
+  size_t size_ = 0;
+};
+
 struct MlpShape {
   uint32_t in = 0;
   uint32_t out = 0;
@@ -31,7 +53,7 @@ class EnsembleMlp {
   // Activations of every member for one batch (up to `capacity` samples).
   struct Trace {
     uint32_t capacity = 0;
-    std::vector<float> data;
+    AlignedFloats data;
   };
 
   EnsembleMlp(uint32_t members, MlpShape shape);

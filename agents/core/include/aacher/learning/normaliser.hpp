@@ -28,6 +28,8 @@ class Normaliser {
 
   const std::vector<float> &mean() const { return mean_; }
   const std::vector<float> &std() const { return std_; }
+  // Recomputes mean/std from the totals (after they were set, e.g. by a checkpoint load).
+  void refresh();
 
   // Totals, for checkpoints and tests: sum (dim), sumsq (dim), count.
   std::vector<double> sum, sumsq;
@@ -38,9 +40,6 @@ class Normaliser {
   double eps_ = 0.01, clip_ = 5.0;
   std::vector<double> pending_;  // sum (dim), sumsq (dim), count (1): one buffer for one all-reduce
   std::vector<float> mean_, std_;
-
- public:
-  void refresh();  // mean/std from the totals (after a load)
 };
 
 }  // namespace aacher::learning

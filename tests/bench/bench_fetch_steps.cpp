@@ -1,0 +1,37 @@
+// Env steps per second of the bullet_fetch tasks (one instance per thread, random actions, a reset every 50
+// steps included). Loads the plugin as a host does: dlopen + the entry symbol.
+#include <benchmark/benchmark.h>
+
+#include <random>
+
+#include "../fetch/fetch_plugin.hpp"
+
+namespace {
+
+void env_steps(benchmark::State &state, const char *id) {
+  fetch_test::Env env(id);
+  std::mt19937 rng(static_cast<unsigned>(state.thread_index()) + 1);
+  std::uniform_real_distribution<float> u(-1, 1);
+  std::vector<std::array<float, 4>> actions(1000);
+  for (auto &a : actions) a = {u(rng), u(rng), u(rng), u(rng)};
+  env.reset(static_cast<uint64_t>(state.thread_index()));
+  size_t t = 0;
+  int64_t steps = 0;
+  for (auto _ : state) {
+    const aacher_step_result r = env.step(actions[t++ % actions.size()]);
+    ++steps;
+    if (r.truncated) env.reset(AACHER_SEED_NONE);
+  }
+  state.SetItemsProcessed(steps);  // items/s = env steps/s (per thread)
+}
+
+}  // namespace
+
+BENCHMARK_CAPTURE(env_steps, FetchReach, "FetchReach")->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK_CAPTURE(env_steps, FetchPush, "FetchPush")->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK_CAPTURE(env_steps, FetchSlide, "FetchSlide")->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK_CAPTURE(env_steps, FetchPickAndPlace, "FetchPickAndPlace")->Unit(benchmark::kMicrosecond)->UseRealTime();
+// Two instances on two threads (each its own env): per-thread rate, and the total over both.
+BENCHMARK_CAPTURE(env_steps, FetchPush_2threads, "FetchPush")->Unit(benchmark::kMicrosecond)->UseRealTime()->Threads(2);
+
+BENCHMARK_MAIN();
