@@ -6,11 +6,6 @@
 # Targets are named agent_<id> (the CLI may own the name `aacher`); the files are <id>.so.
 add_subdirectory(core)
 
-# aacher_add_plugin reads this variable, but sdk/ sets it in its own directory scope only (reported upstream).
-if(NOT _AACHER_SDK_FUNCTIONS_DIR)
-  set(_AACHER_SDK_FUNCTIONS_DIR ${PROJECT_SOURCE_DIR}/sdk/cmake)
-endif()
-
 aacher_add_plugin(agent_ddpg_her ddpg_her/ddpg_her.cpp common/agent_plugin.cpp)
 aacher_add_plugin(agent_aacher aacher/aacher.cpp common/agent_plugin.cpp)
 foreach(t agent_ddpg_her agent_aacher)

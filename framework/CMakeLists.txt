@@ -23,3 +23,5 @@ target_compile_definitions(aacher_host PUBLIC
 add_executable(aacher ${CMAKE_CURRENT_SOURCE_DIR}/src/main.cpp)
 target_link_libraries(aacher PRIVATE aacher_host)
 set_target_properties(aacher PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+add_subdirectory(mpi)

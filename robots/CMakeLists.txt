@@ -1,12 +1,13 @@
 # Robot descriptions and the URDF/mesh loader `aacher_robots` (urdfdom + assimp). Knows no physics engine.
 find_package(urdfdom REQUIRED)
 find_package(assimp REQUIRED)
+find_library(AACHER_TINYXML_LIBRARY tinyxml REQUIRED)  # urdfdom's XML parser; the loop check reads the file with it
 
 add_library(aacher_robots STATIC src/urdf_loader.cpp)
 add_library(aacher::robots ALIAS aacher_robots)
 set_target_properties(aacher_robots PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(aacher_robots PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(aacher_robots PUBLIC Eigen3::Eigen PRIVATE urdfdom::urdfdom_model assimp::assimp)
+target_link_libraries(aacher_robots PUBLIC Eigen3::Eigen PRIVATE urdfdom::urdfdom_model assimp::assimp ${AACHER_TINYXML_LIBRARY})
 
 # Where the descriptions live, for plugins that compile a default path in.
 set(AACHER_ROBOTS_DIR ${CMAKE_CURRENT_SOURCE_DIR} CACHE INTERNAL "robot descriptions folder")

@@ -89,7 +89,7 @@ class LearnerAgent final : public sdk::Agent {
   std::vector<std::pair<std::string, double>> metrics() override {
     learning::Learner &L = need();
     const learning::Losses losses = L.take_mean_losses();
-    auto mean_of = [](const std::vector<float> &v) {
+    auto mean_of = [](const learning::AlignedFloats &v) {
       double s = 0.0;
       for (float x : v) s += x;
       return v.empty() ? 0.0 : s / double(v.size());

@@ -20,4 +20,7 @@ target_compile_definitions(aacher_learning PRIVATE EIGEN_FAST_MATH=0)
 # GCC 12 reports false -Wmaybe-uninitialized inside Eigen 3.4's AVX-512 GEMM kernels (system headers).
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   target_compile_options(aacher_learning PRIVATE -Wno-maybe-uninitialized)
+  if(AACHER_SANITIZE)  # with the sanitizers it reports the same spot (`__m512 __Y = __Y;`) as -Wuninitialized
+    target_compile_options(aacher_learning PRIVATE -Wno-uninitialized)
+  endif()
 endif()

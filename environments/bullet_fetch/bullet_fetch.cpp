@@ -1,5 +1,6 @@
 // The Fetch tasks (Reach, Push, Slide, PickAndPlace) as one env plugin, after Gymnasium-Robotics' Fetch
 // definitions (see DESIGN.md section 4), simulated with Bullet's btMultiBody.
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstring>
@@ -15,8 +16,8 @@
 namespace aacher::bullet_fetch {
 namespace {
 
-constexpr int kSubsteps = 20;         // per env step
-constexpr double kSubstep = 0.002;    // seconds
+constexpr int kSubsteps = 20;       // per env step
+constexpr double kSubstep = 0.002;  // seconds
 constexpr double kDt = kSubsteps * kSubstep;
 constexpr uint32_t kMaxSteps = 50;
 constexpr double kMaxDisplacement = 0.05;  // metres per step at |action| = 1
@@ -30,7 +31,7 @@ struct Task {
   const char *id;
   const char *description;
   bool has_object;
-  bool block_gripper;    // fingers held closed, action[3] ignored
+  bool block_gripper;  // fingers held closed, action[3] ignored
   bool target_in_the_air;
   bool puck;
   double obj_range, target_range;
@@ -41,14 +42,54 @@ struct Task {
 
 const std::array<Task, 4> &tasks() {
   static const std::array<Task, 4> t = {{
-      {"FetchReach", "Fetch arm: move the gripper to a goal position (Bullet)", false, true, true, false, 0.15, 0.15,
-       {0, 0, 0}, {1.3, 0.75, 0.2}, {0.25, 0.35, 0.2}, {1.34, 0.75, 0.58}},
-      {"FetchPush", "Fetch arm: push a box to a goal on the table (Bullet)", true, true, false, false, 0.15, 0.15,
-       {0, 0, 0}, {1.3, 0.75, 0.2}, {0.25, 0.35, 0.2}, {1.34, 0.75, 0.58}},
-      {"FetchSlide", "Fetch arm: hit a low-friction puck so it slides to a far goal (Bullet)", true, true, false, true,
-       0.1, 0.3, {0.4, 0, 0}, {1.575, 0.75, 0.2}, {0.525, 0.45, 0.2}, {1.34, 0.75, 0.44}},
-      {"FetchPickAndPlace", "Fetch arm: grasp a box and place it at a goal, often in the air (Bullet)", true, false,
-       true, false, 0.15, 0.15, {0, 0, 0}, {1.3, 0.75, 0.2}, {0.25, 0.35, 0.2}, {1.34, 0.75, 0.58}},
+      {"FetchReach",
+       "Fetch arm: move the gripper to a goal position (Bullet)",
+       false,
+       true,
+       true,
+       false,
+       0.15,
+       0.15,
+       {0, 0, 0},
+       {1.3, 0.75, 0.2},
+       {0.25, 0.35, 0.2},
+       {1.34, 0.75, 0.58}},
+      {"FetchPush",
+       "Fetch arm: push a box to a goal on the table (Bullet)",
+       true,
+       true,
+       false,
+       false,
+       0.15,
+       0.15,
+       {0, 0, 0},
+       {1.3, 0.75, 0.2},
+       {0.25, 0.35, 0.2},
+       {1.34, 0.75, 0.58}},
+      {"FetchSlide",
+       "Fetch arm: hit a low-friction puck so it slides to a far goal (Bullet)",
+       true,
+       true,
+       false,
+       true,
+       0.1,
+       0.3,
+       {0.4, 0, 0},
+       {1.575, 0.75, 0.2},
+       {0.525, 0.45, 0.2},
+       {1.34, 0.75, 0.44}},
+      {"FetchPickAndPlace",
+       "Fetch arm: grasp a box and place it at a goal, often in the air (Bullet)",
+       true,
+       false,
+       true,
+       false,
+       0.15,
+       0.15,
+       {0, 0, 0},
+       {1.3, 0.75, 0.2},
+       {0.25, 0.35, 0.2},
+       {1.34, 0.75, 0.58}},
   }};
   return t;
 }
@@ -96,9 +137,8 @@ constexpr int kElbow = 3;  // elbow_flex in the arm's joint order (pan, lift, ro
 
 // Damped-least-squares IK for position + orientation of the grip site, with the redundancy (elbow swivel)
 // pulled towards `rest` in the null space. Starts from q and returns the refined joint vector.
-ArmVector solve_ik(const ArmChain &chain, const Eigen::Isometry3d &base, ArmVector q,
-                         const Eigen::Vector3d &pos, const Eigen::Matrix3d &rot, const ArmVector &rest,
-                         int iterations) {
+ArmVector solve_ik(const ArmChain &chain, const Eigen::Isometry3d &base, ArmVector q, const Eigen::Vector3d &pos,
+                   const Eigen::Matrix3d &rot, const ArmVector &rest, int iterations) {
   // The elbow stays bent (>= 0.15 rad) so the solution never passes through the straight-arm singularity
   // and flips between elbow-up and elbow-down when a target is out of reach.
   ArmVector lower = chain.lower, upper = chain.upper;
@@ -146,7 +186,8 @@ class FetchEnv : public sdk::GoalEnv {
     spec.has_object = task.has_object;
     spec.cylinder = task.puck;
     spec.object_half = task.puck ? Eigen::Vector3d(0.025, 0.025, 0.02) : Eigen::Vector3d(0.025, 0.025, 0.025);
-    spec.object_friction = task.puck ? 0.2 : 1.0;  // times the table's 0.5: puck 0.1 (slides), box 0.5 (slides, not tips)
+    spec.object_friction =
+        task.puck ? 0.2 : 1.0;  // times the table's 0.5: puck 0.1 (slides), box 0.5 (slides, not tips)
     spec.table_centre = task.table_centre;
     spec.table_half = task.table_half;
     spec.robot_base = base_;
@@ -161,7 +202,8 @@ class FetchEnv : public sdk::GoalEnv {
     rest_q_ = solve_ik(chain_, base_, seed, task.initial_grip, gripper_down(), seed, 200);
     initial_grip_ = chain_.forward(rest_q_, base_, nullptr).translation();
     if ((initial_grip_ - task.initial_grip).norm() > 1e-3)
-      throw sdk::Error(AACHER_INVALID_ARGUMENT, "setting 'urdf': " + urdf + ": the arm cannot reach the start position");
+      throw sdk::Error(AACHER_INVALID_ARGUMENT,
+                       "setting 'urdf': " + urdf + ": the arm cannot reach the start position");
 
     obs_dim_ = task.has_object ? 25 : 10;
     const int64_t shapes[3] = {obs_dim_, 3, 3};
@@ -193,7 +235,8 @@ class FetchEnv : public sdk::GoalEnv {
   std::unique_ptr<sdk::GoalReward> make_reward() const override { return std::make_unique<FetchReward>(rule_); }
 
   void reset(uint64_t seed, float *const *obs) override {
-    if (!obs || !obs[0] || !obs[1] || !obs[2]) throw sdk::Error(AACHER_INVALID_ARGUMENT, "reset: NULL observation buffer");
+    if (!obs || !obs[0] || !obs[1] || !obs[2])
+      throw sdk::Error(AACHER_INVALID_ARGUMENT, "reset: NULL observation buffer");
     if (seed != AACHER_SEED_NONE) rng_.seed(seed);
     SceneStart start;
     start.arm_q = rest_q_;
@@ -224,7 +267,8 @@ class FetchEnv : public sdk::GoalEnv {
     // the real gripper (no wind-up while blocked) and inside the region the arm can reach over the table.
     const Eigen::Vector3d grip = chain_.forward(scene_->arm_q(), base_, nullptr).translation();
     grip_target_ += kMaxDisplacement * Eigen::Vector3d(a[0], a[1], a[2]);
-    grip_target_ = grip_target_.cwiseMax(grip - Eigen::Vector3d::Constant(kMaxLead)).cwiseMin(grip + Eigen::Vector3d::Constant(kMaxLead));
+    grip_target_ = grip_target_.cwiseMax(grip - Eigen::Vector3d::Constant(kMaxLead))
+                       .cwiseMin(grip + Eigen::Vector3d::Constant(kMaxLead));
     grip_target_ = grip_target_.cwiseMax(kWorkspaceLow).cwiseMin(kWorkspaceHigh);
     const ArmVector q_new = solve_ik(chain_, base_, q_target_, grip_target_, gripper_down(), rest_q_, 8);
     const ArmVector qd = (q_new - q_target_) / kDt;
@@ -249,7 +293,8 @@ class FetchEnv : public sdk::GoalEnv {
  private:
   Eigen::Vector3d sample_goal() {
     const double tr = task_.target_range;
-    Eigen::Vector3d g = initial_grip_ + Eigen::Vector3d(uniform(rng_, -tr, tr), uniform(rng_, -tr, tr), uniform(rng_, -tr, tr));
+    Eigen::Vector3d g =
+        initial_grip_ + Eigen::Vector3d(uniform(rng_, -tr, tr), uniform(rng_, -tr, tr), uniform(rng_, -tr, tr));
     if (task_.has_object) {
       g += task_.target_offset;
       g.z() = kTableTop + object_half_height_;
@@ -322,7 +367,8 @@ const char *const kRewardTypes[] = {"sparse", "dense"};
 
 const aacher_param *params() {
   static const aacher_param p[] = {
-      sdk::param_string("reward_type", "sparse", kRewardTypes, 2, "sparse: -(d > distance_threshold); dense: -d (d in metres)"),
+      sdk::param_string("reward_type", "sparse", kRewardTypes, 2,
+                        "sparse: -(d > distance_threshold); dense: -d (d in metres)"),
       sdk::param_float("distance_threshold", 0.05, 1e-4, 1.0, "goal distance counted as success, metres"),
       sdk::param_string("urdf", AACHER_FETCH_URDF, nullptr, 0, "the Fetch-like arm description (URDF with meshes)"),
   };

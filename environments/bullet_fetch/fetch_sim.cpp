@@ -30,7 +30,9 @@ btQuaternion bt_quat(const Eigen::Matrix3d &m) {
   const Eigen::Quaterniond q(m);
   return btQuaternion(btScalar(q.x()), btScalar(q.y()), btScalar(q.z()), btScalar(q.w()));
 }
-btTransform bt(const Eigen::Isometry3d &t) { return btTransform(bt_quat(t.linear()), bt(Eigen::Vector3d(t.translation()))); }
+btTransform bt(const Eigen::Isometry3d &t) {
+  return btTransform(bt_quat(t.linear()), bt(Eigen::Vector3d(t.translation())));
+}
 
 // A link with no mass and no collision hanging off a fixed joint is a "site": a named frame, not a body.
 bool is_site(const RobotModel &m, int link) {
@@ -98,8 +100,9 @@ ArmChain make_chain(const RobotModel &model, const std::string &site_link) {
     c.steps.push_back(s);
   }
   if (c.joints.size() != kArmDof)
-    throw std::runtime_error(model.source_file + ": expected " + std::to_string(kArmDof) + " moving joints from the root to '" +
-                             site_link + "', found " + std::to_string(c.joints.size()));
+    throw std::runtime_error(model.source_file + ": expected " + std::to_string(kArmDof) +
+                             " moving joints from the root to '" + site_link + "', found " +
+                             std::to_string(c.joints.size()));
   const Eigen::Index n = kArmDof;
   for (Eigen::Index k = 0; k < n; ++k) {
     const Joint &j = model.joints[c.joints[k]];
@@ -180,7 +183,8 @@ Scene::Scene(const RobotModel &model, const ArmChain &chain, const SceneSpec &sp
       com += m * (poses[l] * model.links[l].inertial.origin).translation();
     }
     if (!(mass[b] > 0))
-      throw std::runtime_error(model.source_file + ": link '" + model.links[members[b][0]].name + "' moves but has no mass");
+      throw std::runtime_error(model.source_file + ": link '" + model.links[members[b][0]].name +
+                               "' moves but has no mass");
     com /= mass[b];
     Eigen::Matrix3d I = Eigen::Matrix3d::Zero();  // about com, in the root frame (parallel axis theorem)
     for (int l : members[b]) {
@@ -206,10 +210,15 @@ Scene::Scene(const RobotModel &model, const ArmChain &chain, const SceneSpec &sp
       for (const robots::Geometry &g : model.links[l].collisions) {
         std::unique_ptr<btCollisionShape> s;
         switch (g.type) {
-          case robots::Geometry::Type::Box: s = std::make_unique<btBoxShape>(bt(Eigen::Vector3d(g.box_size / 2))); break;
-          case robots::Geometry::Type::Sphere: s = std::make_unique<btSphereShape>(btScalar(g.radius)); break;
+          case robots::Geometry::Type::Box:
+            s = std::make_unique<btBoxShape>(bt(Eigen::Vector3d(g.box_size / 2)));
+            break;
+          case robots::Geometry::Type::Sphere:
+            s = std::make_unique<btSphereShape>(btScalar(g.radius));
+            break;
           case robots::Geometry::Type::Cylinder:
-            s = std::make_unique<btCylinderShapeZ>(btVector3(btScalar(g.radius), btScalar(g.radius), btScalar(g.length / 2)));
+            s = std::make_unique<btCylinderShapeZ>(
+                btVector3(btScalar(g.radius), btScalar(g.radius), btScalar(g.length / 2)));
             break;
           case robots::Geometry::Type::Mesh: {
             auto hull = std::make_unique<btConvexHullShape>();
@@ -252,7 +261,8 @@ Scene::Scene(const RobotModel &model, const ArmChain &chain, const SceneSpec &sp
   }
   base_shape_ = make_shape(0);
 
-  for (size_t k = 0; k < chain.joints.size(); ++k) arm_links_.push_back(body_of[model.joints[chain.joints[k]].child_link] - 1);
+  for (size_t k = 0; k < chain.joints.size(); ++k)
+    arm_links_.push_back(body_of[model.joints[chain.joints[k]].child_link] - 1);
   int fingers = 0;
   for (const Joint &jt : model.joints) {
     if (jt.type != Joint::Type::Prismatic) continue;
@@ -262,7 +272,8 @@ Scene::Scene(const RobotModel &model, const ArmChain &chain, const SceneSpec &sp
     finger_upper_.push_back(jt.upper);
   }
   if (fingers != 2)
-    throw std::runtime_error(model.source_file + ": expected two prismatic finger joints, found " + std::to_string(fingers));
+    throw std::runtime_error(model.source_file + ": expected two prismatic finger joints, found " +
+                             std::to_string(fingers));
 
   auto table = std::make_unique<btBoxShape>(bt(spec.table_half));
   table_shape_ = table.get();
@@ -297,10 +308,12 @@ void Scene::start(const SceneStart &s) {
     switch (p.type) {
       case Joint::Type::Revolute:
       case Joint::Type::Continuous:
-        mb->setupRevolute(i, m, p.inertia, p.parent, p.rot_parent_to_this, p.axis, p.parent_com_to_pivot, p.pivot_to_com, true);
+        mb->setupRevolute(i, m, p.inertia, p.parent, p.rot_parent_to_this, p.axis, p.parent_com_to_pivot,
+                          p.pivot_to_com, true);
         break;
       case Joint::Type::Prismatic:
-        mb->setupPrismatic(i, m, p.inertia, p.parent, p.rot_parent_to_this, p.axis, p.parent_com_to_pivot, p.pivot_to_com, true);
+        mb->setupPrismatic(i, m, p.inertia, p.parent, p.rot_parent_to_this, p.axis, p.parent_com_to_pivot,
+                           p.pivot_to_com, true);
         break;
       case Joint::Type::Fixed:
         mb->setupFixed(i, m, p.inertia, p.parent, p.rot_parent_to_this, p.parent_com_to_pivot, p.pivot_to_com);
@@ -313,7 +326,8 @@ void Scene::start(const SceneStart &s) {
   mb->setLinearDamping(0.0f);
   mb->setAngularDamping(0.0f);
   mb->setCanSleep(false);
-  for (size_t k = 0; k < arm_links_.size(); ++k) mb->setJointPos(arm_links_[k], btScalar(s.arm_q[static_cast<Eigen::Index>(k)]));
+  for (size_t k = 0; k < arm_links_.size(); ++k)
+    mb->setJointPos(arm_links_[k], btScalar(s.arm_q[static_cast<Eigen::Index>(k)]));
   for (int f : finger_links_) mb->setJointPos(f, btScalar(s.finger_q));
   w->world.addMultiBody(mb);
 
@@ -344,7 +358,8 @@ void Scene::start(const SceneStart &s) {
   // effort (as an impulse per substep) and its velocity limit.
   for (size_t k = 0; k < arm_links_.size(); ++k) {
     const LinkPlan &p = plan_[arm_links_[k]];
-    auto m = std::make_unique<btMultiBodyJointMotor>(mb, arm_links_[k], btScalar(0), btScalar(p.effort * spec_.substep));
+    auto m =
+        std::make_unique<btMultiBodyJointMotor>(mb, arm_links_[k], btScalar(0), btScalar(p.effort * spec_.substep));
     if (p.velocity > 0) m->setRhsClamp(btScalar(p.velocity));
     w->arm_motors.push_back(m.get());
     w->world.addMultiBodyConstraint(m.get());
@@ -352,12 +367,14 @@ void Scene::start(const SceneStart &s) {
   }
   for (size_t k = 0; k < finger_links_.size(); ++k) {
     const LinkPlan &p = plan_[static_cast<size_t>(finger_links_[k])];
-    auto m = std::make_unique<btMultiBodyJointMotor>(mb, finger_links_[k], btScalar(0), btScalar(p.effort * spec_.substep));
+    auto m =
+        std::make_unique<btMultiBodyJointMotor>(mb, finger_links_[k], btScalar(0), btScalar(p.effort * spec_.substep));
     if (p.velocity > 0) m->setRhsClamp(btScalar(p.velocity));
     w->finger_motors.push_back(m.get());
     w->world.addMultiBodyConstraint(m.get());
     w->constraints.push_back(std::move(m));
-    auto lim = std::make_unique<btMultiBodyJointLimitConstraint>(mb, finger_links_[k], btScalar(0), btScalar(finger_upper_[k]));
+    auto lim = std::make_unique<btMultiBodyJointLimitConstraint>(mb, finger_links_[k], btScalar(0),
+                                                                 btScalar(finger_upper_[k]));
     w->world.addMultiBodyConstraint(lim.get());
     w->constraints.push_back(std::move(lim));
   }
@@ -406,12 +423,14 @@ void Scene::substep() { world_->world.stepSimulation(btScalar(spec_.substep), 0,
 
 ArmVector Scene::arm_q() const {
   ArmVector q;
-  for (size_t k = 0; k < arm_links_.size(); ++k) q[static_cast<Eigen::Index>(k)] = world_->robot->getJointPos(arm_links_[k]);
+  for (size_t k = 0; k < arm_links_.size(); ++k)
+    q[static_cast<Eigen::Index>(k)] = world_->robot->getJointPos(arm_links_[k]);
   return q;
 }
 ArmVector Scene::arm_qd() const {
   ArmVector q;
-  for (size_t k = 0; k < arm_links_.size(); ++k) q[static_cast<Eigen::Index>(k)] = world_->robot->getJointVel(arm_links_[k]);
+  for (size_t k = 0; k < arm_links_.size(); ++k)
+    q[static_cast<Eigen::Index>(k)] = world_->robot->getJointVel(arm_links_[k]);
   return q;
 }
 Eigen::Vector2d Scene::finger_q() const {

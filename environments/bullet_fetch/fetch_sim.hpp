@@ -26,10 +26,10 @@ struct ArmChain {
     int q_index;               // index into the arm's joint vector, -1 for a fixed joint
     bool prismatic;
   };
-  std::vector<Step> steps;                 // root -> site
+  std::vector<Step> steps;                                 // root -> site
   Eigen::Isometry3d site = Eigen::Isometry3d::Identity();  // the site in the last link's frame
-  std::vector<int> joints;                 // model joint index of each arm coordinate, root first
-  ArmVector lower, upper;            // joint limits (+-inf for continuous joints)
+  std::vector<int> joints;                                 // model joint index of each arm coordinate, root first
+  ArmVector lower, upper;                                  // joint limits (+-inf for continuous joints)
 
   // Site pose for arm coordinates q, with the robot's root at `base`; J (6 x n, linear rows first) if not null.
   Eigen::Isometry3d forward(const ArmVector &q, const Eigen::Isometry3d &base, ArmJacobian *J) const;
@@ -40,21 +40,21 @@ ArmChain make_chain(const robots::RobotModel &model, const std::string &site_lin
 // What a scene contains, fixed per task.
 struct SceneSpec {
   bool has_object = true;
-  bool cylinder = false;           // a puck instead of a box
+  bool cylinder = false;                             // a puck instead of a box
   Eigen::Vector3d object_half{0.025, 0.025, 0.025};  // box half extents; puck: radius, radius, half-height
   double object_mass = 2.0;
   double object_friction = 1.0;
   Eigen::Vector3d table_centre{1.3, 0.75, 0.2};
   Eigen::Vector3d table_half{0.25, 0.35, 0.2};
   Eigen::Isometry3d robot_base = Eigen::Isometry3d::Identity();
-  double substep = 0.002;  // seconds per Bullet step
+  double substep = 0.002;     // seconds per Bullet step
   bool lock_fingers = false;  // weld the fingers shut (tasks with the gripper held closed): fewer links
 };
 
 // The state to start an episode from.
 struct SceneStart {
-  ArmVector arm_q;     // arm joint positions
-  double finger_q = 0;       // each finger's opening, metres
+  ArmVector arm_q;      // arm joint positions
+  double finger_q = 0;  // each finger's opening, metres
   Eigen::Vector3d object_pos = Eigen::Vector3d::Zero();
 };
 
@@ -86,10 +86,10 @@ class Scene {
   struct LinkPlan;
   struct World;
   SceneSpec spec_;
-  std::vector<LinkPlan> plan_;          // one per Bullet link, in Bullet order
-  std::vector<int> arm_links_;          // Bullet link of each arm coordinate
-  std::vector<int> finger_links_;       // Bullet links of the two fingers, empty when locked
-  std::vector<double> finger_upper_;    // their opening limits
+  std::vector<LinkPlan> plan_;                             // one per Bullet link, in Bullet order
+  std::vector<int> arm_links_;                             // Bullet link of each arm coordinate
+  std::vector<int> finger_links_;                          // Bullet links of the two fingers, empty when locked
+  std::vector<double> finger_upper_;                       // their opening limits
   std::vector<std::unique_ptr<btCollisionShape>> shapes_;  // owns every shape, shared by the worlds
   btCollisionShape *base_shape_ = nullptr;
   btCollisionShape *table_shape_ = nullptr;

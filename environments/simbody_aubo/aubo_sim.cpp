@@ -164,7 +164,7 @@ class ServoForce : public SimTK::Force::Custom::Implementation {
 };
 
 // The gravity force on every body, as Simbody body forces (about the body origin, in Ground).
-void gravity_body_forces(const SimTK::SimbodyMatterSubsystem &matter, const SimTK::State &s,
+static void gravity_body_forces(const SimTK::SimbodyMatterSubsystem &matter, const SimTK::State &s,
                          SimTK::Vector_<SimTK::SpatialVec> &out) {
   const int nb = matter.getNumBodies();
   out.resize(nb);
@@ -189,11 +189,11 @@ struct AuboSim::Impl {
   const ServoForce *servo = nullptr;
   std::unique_ptr<SimTK::Integrator> integ;
   long long period_count = 0;
-  long long steps_at_reset = 0;
 
   std::vector<Capsule> capsules;
   std::vector<std::pair<int, int>> pairs;  // capsule pairs that may collide
   std::vector<int> floor_checked;          // capsules checked against the floor z = 0
+  std::vector<std::string> home_overlaps;  // candidate pairs left out because they touch at q = 0
   mutable SimTK::State scratch;            // for collision_at
   mutable std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> world_segments;
 
@@ -371,7 +371,10 @@ void AuboSim::Impl::build_collision_model() {
     const SimTK::Transform xa = matter.getMobilizedBody(body_of_link[ca.link]).getBodyTransform(s);
     const SimTK::Transform xb = matter.getMobilizedBody(body_of_link[cb.link]).getBodyTransform(s);
     const Eigen::Isometry3d ea = to_eigen(xa), eb = to_eigen(xb);
-    if (segment_distance(ea * ca.p0, ea * ca.p1, eb * cb.p0, eb * cb.p1) > ca.radius + cb.radius) pairs.push_back({a, b});
+    if (segment_distance(ea * ca.p0, ea * ca.p1, eb * cb.p0, eb * cb.p1) > ca.radius + cb.radius)
+      pairs.push_back({a, b});
+    else
+      home_overlaps.push_back(model.links[ca.link].name + " with " + model.links[cb.link].name);
   }
   world_segments.resize(capsules.size());
 }
@@ -497,6 +500,8 @@ Eigen::Isometry3d AuboSim::link_pose(const std::string &link) const {
 
 const robots::RobotModel &AuboSim::model() const { return impl_->model; }
 const std::vector<Capsule> &AuboSim::capsules() const { return impl_->capsules; }
+size_t AuboSim::checked_pairs() const { return impl_->pairs.size(); }
+const std::vector<std::string> &AuboSim::home_overlaps() const { return impl_->home_overlaps; }
 Joints AuboSim::effort_limits() const { return impl_->effort; }
 Joints AuboSim::velocity_limits() const { return impl_->velocity; }
 Joints AuboSim::lower_limits() const { return impl_->lower; }

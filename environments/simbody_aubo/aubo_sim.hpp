@@ -78,6 +78,10 @@ class AuboSim {
 
   const robots::RobotModel &model() const;
   const std::vector<Capsule> &capsules() const;
+  // Capsule pairs tested against each other, and the candidate pairs left out because they already touch at
+  // q = 0 (coarse-model overlaps, "A with B").
+  size_t checked_pairs() const;
+  const std::vector<std::string> &home_overlaps() const;
   Joints effort_limits() const;
   Joints velocity_limits() const;
   Joints lower_limits() const;

@@ -58,6 +58,9 @@ const std::vector<aacher_param> &train_params() {
                  "include the replay buffer in checkpoints (without it a resumed run is not identical)"),
       param_int("checkpoint_every", 1, 0, 1000000,
                 "save a checkpoint every N epochs and after the last (0: never; --resume then restarts)"),
+      param_int("sync_check_every", 100, 0, 1000000000,
+                "under MPI: check every N training batches (and at the start and before each checkpoint) that "
+                "all workers' agents compute the same actions and Q values; 0: never"),
   };
   return params;
 }
@@ -72,6 +75,7 @@ struct TrainConfig {
   int64_t epochs, cycles, episodes_per_cycle, batches_per_cycle, test_episodes, rollout_threads, agent_threads;
   bool save_replay;
   int64_t checkpoint_every;
+  int64_t sync_check_every;
 };
 
 // A value from the resolved settings, or the schema default when the key is absent (the CLI always fills every
@@ -101,6 +105,7 @@ TrainConfig read_train_config(const aacher_settings *s) {
   c.agent_threads = i("agent_threads");
   c.save_replay = train_value(s, "save_replay", AACHER_PARAM_BOOL).b != 0;
   c.checkpoint_every = i("checkpoint_every");
+  c.sync_check_every = i("sync_check_every");
   return c;
 }
 
@@ -111,6 +116,19 @@ struct Workers {
   uint32_t rank = 0, size = 1;
 
   bool writes() const { return rank == 0; }
+  bool several() const { return collective && size > 1; }
+  // "rank 1 of 2: " under MPI, "" alone: error messages name the worker.
+  std::string prefix() const {
+    return several() ? "rank " + std::to_string(rank) + " of " + std::to_string(size) + ": " : "";
+  }
+  // How many workers passed ok = false (every worker calls it at the same point).
+  int64_t failures(bool ok) const {
+    if (!several()) return ok ? 0 : 1;
+    double bad = ok ? 0.0 : 1.0;
+    if (collective->allreduce_sum_f64(collective, &bad, 1) != AACHER_OK)
+      throw std::runtime_error("allreduce over " + std::to_string(size) + " workers failed");
+    return static_cast<int64_t>(bad);
+  }
   // The mean over all workers of each value (in place). Every worker calls it in the same order.
   void mean(std::vector<double> &values) const {
     if (!collective || size <= 1 || values.empty()) return;
@@ -190,6 +208,76 @@ void start_session(const ExperimentInputs &in, const TrainConfig &cfg, const Wor
   setup.seed = derive_seed(in.seed, w.rank, SeedUse::agent, 0, 0, 0);
   setup.threads = static_cast<uint32_t>(cfg.agent_threads);
   if (s.agent->setup(s.agent, &setup) != AACHER_OK) throw std::runtime_error(agent_error(*s.agent, "setup"));
+}
+
+// Rank 0's agent file is the checkpoint's (recorded in its .state); every other worker saves its own beside it,
+// epoch_EEEE.rank<r>.agent, because its RNG streams and replay buffer are its own (the networks, optimiser and
+// normaliser are identical on all workers, which the sync check verifies after a resume).
+std::string worker_agent_file(const std::string &stem, const Workers &w) {
+  return w.rank == 0 ? stem + ".agent" : stem + ".rank" + std::to_string(w.rank) + ".agent";
+}
+
+// The sync check (issue 8): all workers' agents must hold the same networks and normaliser. The ABI gives the
+// host no view of an agent's parameters, so it compares what they compute: the mean action and Q at probe states
+// chosen by rank 0 (from its latest episodes, or seeded noise before there are any) and broadcast, hashed bit for
+// bit. act() without exploration changes no agent state. Throws, on every worker, when any worker differs.
+void check_in_sync(Session &s, const Workers &w, const ExperimentInputs &in, const std::vector<Episode> &recent,
+                   int64_t batches, const char *when) {
+  if (!w.several()) return;
+  const GoalLayout &L = s.envs->layout();
+  const uint32_t O = L.obs_dim, G = L.goal_dim, A = L.action_dim, n = 8;
+  std::vector<float> obs(size_t(n) * O, 0.0f), goal(size_t(n) * G, 0.0f), action(size_t(n) * A), q(n);
+  if (w.rank == 0) {
+    if (!recent.empty()) {
+      for (uint32_t i = 0; i < n; ++i) {
+        const Episode &e = recent[i % recent.size()];
+        const uint32_t t = (i * e.steps) / n;  // spread over the episode
+        std::copy_n(&e.obs[size_t(t) * O], O, &obs[size_t(i) * O]);
+        const float *g = e.steps ? &e.g[size_t(t) * G] : &e.ag[0];
+        std::copy_n(g, G, &goal[size_t(i) * G]);
+      }
+    } else {
+      uint64_t x = derive_seed(in.seed, 0, SeedUse::agent, 1, 0, 0);
+      auto uniform = [&x] {  // splitmix64 -> [-1, 1)
+        uint64_t z = (x += 0x9e3779b97f4a7c15ull);
+        z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+        z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+        return float(double((z ^ (z >> 31)) >> 11) * 0x1.0p-52 - 1.0);
+      };
+      for (float &v : obs) v = uniform();
+      for (float &v : goal) v = uniform();
+    }
+  }
+  const aacher_collective &c = *w.collective;
+  if (c.broadcast(&c, obs.data(), obs.size() * sizeof(float)) != AACHER_OK ||
+      c.broadcast(&c, goal.data(), goal.size() * sizeof(float)) != AACHER_OK)
+    throw std::runtime_error("sync check: broadcast of the probe states failed");
+  if (s.agent->act(s.agent, n, obs.data(), goal.data(), 0, action.data(), q.data()) != AACHER_OK)
+    throw std::runtime_error(agent_error(*s.agent, "act"));
+  const uint64_t mine = fnv1a64(q.data(), q.size() * sizeof(float), fnv1a64(action.data(), action.size() * sizeof(float)));
+  uint64_t root = mine;
+  if (c.broadcast(&c, &root, sizeof root) != AACHER_OK) throw std::runtime_error("sync check: broadcast failed");
+  std::vector<double> differs(w.size, 0.0);
+  differs[w.rank] = mine == root ? 0.0 : 1.0;
+  if (c.allreduce_sum_f64(&c, differs.data(), differs.size()) != AACHER_OK)
+    throw std::runtime_error("sync check: allreduce failed");
+  std::string ranks;
+  for (uint32_t r = 0; r < w.size; ++r)
+    if (differs[r] != 0.0) ranks += (ranks.empty() ? "" : ", ") + std::to_string(r);
+  if (ranks.empty()) {
+    log_debug("the " + std::to_string(w.size) + " workers are in sync " + std::string(when) + " (after " +
+              std::to_string(batches) + " training batches)");
+    return;
+  }
+  char fp[64];
+  std::snprintf(fp, sizeof fp, "%016llx, rank 0's %016llx", static_cast<unsigned long long>(mine),
+                static_cast<unsigned long long>(root));
+  throw std::runtime_error("the workers are out of sync " + std::string(when) + " (after " + std::to_string(batches) +
+                           " training batches): rank(s) " + ranks +
+                           " compute other actions/Q values than rank 0 at the same probe states (this rank's "
+                           "fingerprint " + fp + "); agent '" + in.agent_id +
+                           "' must start from rank 0's parameters and all-reduce its gradients and normaliser "
+                           "through aacher.collective/1");
 }
 
 struct TestResult {
@@ -291,7 +379,13 @@ int train(const ExperimentInputs &in, bool resume) {
     if (st.config_hash != config_fingerprint(in.resolved_yaml))
       log_warn("--resume: the config differs from the one '" + run_dir +
                "' was started with (--set/--threads?); the results will differ from an uninterrupted run");
-    const std::string agent_path = (fs::path(checkpoints_dir(run_dir)) / st.agent_file).string();
+    // Every worker restores its own agent file (rank 0: the one the state names; see worker_agent_file()).
+    const std::string agent_path =
+        (fs::path(checkpoints_dir(run_dir)) / (w.rank == 0 ? st.agent_file : worker_agent_file(latest, w))).string();
+    if (w.rank != 0 && !fs::exists(agent_path))
+      throw std::runtime_error("cannot resume: '" + agent_path + "' is missing (every worker restores its own "
+                               "agent file, saved beside rank 0's; the run folder must be on a file system all "
+                               "ranks share)");
     if (s.agent->load(s.agent, agent_path.c_str()) != AACHER_OK)
       throw std::runtime_error("cannot resume from '" + agent_path + "': " + agent_error(*s.agent, "load"));
     start_epoch = st.epoch + 1;
@@ -319,9 +413,12 @@ int train(const ExperimentInputs &in, bool resume) {
     return 0;
   }
 
+  std::vector<Episode> eps;
+  if (cfg.sync_check_every > 0)
+    check_in_sync(s, w, in, eps, train_batches, start_epoch > 0 ? "after the resume" : "at the start");
+
   TerminalProgress progress;
   const auto run_t0 = Clock::now();
-  std::vector<Episode> eps;
   std::vector<aacher_episode> views;
   bool warned_columns = false;
   for (int64_t epoch = start_epoch; epoch < cfg.epochs; ++epoch) {
@@ -355,7 +452,10 @@ int train(const ExperimentInputs &in, bool resume) {
           s.agent->train(s.agent, static_cast<uint32_t>(cfg.batches_per_cycle)) != AACHER_OK)
         throw std::runtime_error(agent_error(*s.agent, "train"));
       train_s += seconds_since(t0);
+      const int64_t before = train_batches + batches;
       batches += cfg.batches_per_cycle;
+      if (cfg.sync_check_every > 0 && before / cfg.sync_check_every != (before + cfg.batches_per_cycle) / cfg.sync_check_every)
+        check_in_sync(s, w, in, eps, before + cfg.batches_per_cycle, "at the periodic check");
       if (s.agent->update_targets(s.agent) != AACHER_OK) throw std::runtime_error(agent_error(*s.agent, "update_targets"));
     }
     train_episodes += epoch_episodes;
@@ -410,13 +510,23 @@ int train(const ExperimentInputs &in, bool resume) {
                   label.c_str(), fixed(shared[0], 3).c_str(), fixed(shared[1], 3).c_str(), fixed(shared[2], 2).c_str(),
                   fixed(shared[3], 3).c_str(), static_cast<long long>(train_episodes * w.size), epoch_s);
       std::fflush(stdout);
+    }
 
-      const bool last = epoch + 1 == cfg.epochs;
-      if (cfg.checkpoint_every > 0 && ((epoch + 1) % cfg.checkpoint_every == 0 || last)) {
-        const std::string stem = checkpoint_stem(epoch);
-        const std::string agent_path = (fs::path(checkpoints_dir(run_dir)) / (stem + ".agent")).string();
-        if (s.agent->save(s.agent, agent_path.c_str(), cfg.save_replay ? AACHER_SAVE_REPLAY : 0) != AACHER_OK)
-          throw std::runtime_error(agent_error(*s.agent, "save"));
+    const bool last = epoch + 1 == cfg.epochs;
+    if (cfg.checkpoint_every > 0 && ((epoch + 1) % cfg.checkpoint_every == 0 || last)) {
+      if (cfg.sync_check_every > 0) check_in_sync(s, w, in, eps, train_batches, "before the checkpoint");
+      const std::string stem = checkpoint_stem(epoch);
+      const fs::path dir = checkpoints_dir(run_dir);
+      if (!w.writes()) fs::create_directories(dir);
+      const std::string agent_path = (dir / worker_agent_file(stem, w)).string();
+      const bool saved = s.agent->save(s.agent, agent_path.c_str(), cfg.save_replay ? AACHER_SAVE_REPLAY : 0) == AACHER_OK;
+      // Committed only when every worker's file is in place; otherwise `latest` keeps naming the last good one.
+      const int64_t failed = w.failures(saved);
+      if (!saved) throw std::runtime_error(agent_error(*s.agent, "save"));
+      if (failed > 0)
+        throw std::runtime_error("checkpoint of epoch " + std::to_string(epoch) + " not committed: the agent's save() "
+                                 "failed on " + std::to_string(failed) + " other worker(s)");
+      if (w.writes()) {
         HostState st;
         st.epoch = epoch;
         st.seed = in.seed;
@@ -510,7 +620,7 @@ int run_train(const ExperimentInputs &in, bool resume) {
   try {
     return train(in, resume);
   } catch (const std::exception &e) {
-    log_error(std::string("train: ") + e.what());
+    log_error(workers_of(in.host).prefix() + "train: " + e.what());
     return 1;
   }
 }
@@ -519,7 +629,7 @@ int run_eval(const ExperimentInputs &in, const std::string &checkpoint) {
   try {
     return eval(in, checkpoint);
   } catch (const std::exception &e) {
-    log_error(std::string("eval: ") + e.what());
+    log_error(workers_of(in.host).prefix() + "eval: " + e.what());
     return 1;
   }
 }

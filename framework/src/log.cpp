@@ -38,7 +38,9 @@ void add_log_file(const std::string &path) {
     throw std::runtime_error("cannot open log file '" + path + "': " + e.what());
   }
   sink->set_pattern("%Y-%m-%d %H:%M:%S.%e [%l] %v");
-  logger()->sinks().push_back(sink);  // spdlog does not guard sinks(): call before other threads log
+  auto l = logger();
+  l->sinks().push_back(sink);  // spdlog does not guard sinks(): call before other threads log
+  l->flush_on(spdlog::level::info);  // a killed run keeps its log up to its last line
 }
 
 void log_debug(const std::string &message) { logger()->debug("{}", message); }

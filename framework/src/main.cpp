@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -14,6 +15,7 @@
 #include "config.hpp"
 #include "experiment.hpp"
 #include "log.hpp"
+#include "mpi_session.hpp"
 #include "plugin_host.hpp"
 
 namespace fs = std::filesystem;
@@ -200,6 +202,10 @@ int main(int argc, char **argv) {
                                         std::to_string(AACHER_ABI_MINOR) + "." + std::to_string(AACHER_ABI_PATCH) + ")");
   bool verbose = false;
   app.add_flag("-v,--verbose", verbose, "show debug log lines");
+  bool use_mpi = false;
+  app.add_flag("--mpi", use_mpi,
+               "train/eval as one worker of an MPI job even when no MPI launcher is detected (under mpirun this "
+               "is automatic)");
   app.require_subcommand(1);
   app.fallthrough();  // -v works after the subcommand too
   app.failure_message([](const CLI::App *, const CLI::Error &e) {
@@ -271,8 +277,6 @@ int main(int argc, char **argv) {
                 << " checks" << (failed ? "" : " passed") << "\n";
       return failed ? 1 : 0;
     }
-    if (*train) return cmd_train(ro);
-    if (*eval) return cmd_eval(ro);
   } catch (const ConfigError &e) {
     std::fprintf(stderr, "aacher: error: %s\n", e.what());
     return 2;
@@ -280,5 +284,38 @@ int main(int argc, char **argv) {
     std::fprintf(stderr, "aacher: error: %s\n", e.what());
     return 1;
   }
-  return 2;
+  if (!*train && !*eval) return 2;
+
+  // Under mpirun (or --mpi) this process is one worker: MPI comes up before any plugin is loaded, so agents
+  // find the collective, and a failure on one rank ends the whole job (the others may be waiting in a
+  // collective call and would hang).
+  std::unique_ptr<MpiSession> mpi;
+  if (const std::string why = mpi_launch_reason(use_mpi); !why.empty()) {
+    try {
+      mpi = std::make_unique<MpiSession>(mpi_library_path(), why);
+    } catch (const std::exception &e) {
+      std::fprintf(stderr, "aacher: error: %s\n", e.what());
+      return 1;
+    }
+  }
+  const std::string who = mpi && mpi->size() > 1
+                              ? "rank " + std::to_string(mpi->rank()) + " of " + std::to_string(mpi->size()) + ": "
+                              : "";
+  int rc = 0;
+  try {
+    rc = *train ? cmd_train(ro) : cmd_eval(ro);
+  } catch (const ConfigError &e) {
+    std::fprintf(stderr, "aacher: %serror: %s\n", who.c_str(), e.what());
+    rc = 2;
+  } catch (const std::exception &e) {
+    std::fprintf(stderr, "aacher: %serror: %s\n", who.c_str(), e.what());
+    rc = 1;
+  }
+  if (rc != 0 && mpi && mpi->size() > 1) {
+    std::fprintf(stderr, "aacher: %sfailed (exit status %d): stopping every rank of the job (MPI_Abort)\n", who.c_str(),
+                 rc);
+    std::fflush(stderr);
+    mpi->abort(rc);
+  }
+  return rc;  // ~MpiSession finalises MPI
 }

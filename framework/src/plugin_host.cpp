@@ -3,6 +3,7 @@
 #include <dlfcn.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -205,6 +206,21 @@ std::vector<std::string> find_plugin_files(const std::vector<std::string> &searc
 }
 
 // ---------------------------------------------------------------------------------------------------------------
+// Host extensions
+
+namespace {
+// The process's collective (set by MpiSession under mpirun): one process is one worker, so it is process-wide.
+std::atomic<const aacher_collective *> g_collective{nullptr};
+
+const void *host_extension(const aacher_host *, const char *id) {
+  if (id && std::strcmp(id, AACHER_COLLECTIVE_EXTENSION) == 0) return g_collective.load();
+  return nullptr;  // unknown ids: NULL is the documented answer
+}
+}  // namespace
+
+void offer_collective(const aacher_collective *collective) { g_collective.store(collective); }
+
+// ---------------------------------------------------------------------------------------------------------------
 // Loading
 
 PluginHost::PluginHost() {
@@ -212,8 +228,7 @@ PluginHost::PluginHost() {
   host_.name = "aacher " AACHER_VERSION;
   host_.host_data = this;
   host_.log = plugin_log;
-  // No host extensions yet (the MPI collective comes later): NULL is the documented answer.
-  host_.get_extension = [](const aacher_host *, const char *) -> const void * { return nullptr; };
+  host_.get_extension = host_extension;
 }
 
 PluginHost::~PluginHost() {

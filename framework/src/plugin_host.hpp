@@ -53,6 +53,10 @@ std::string format_value(const aacher_value &v);       // a value as YAML flow t
 std::string format_range(const aacher_param &p);       // "[0, 1]", ">= 1", "<= 5" or "" when unbounded
 std::string format_choices(const aacher_param &p);     // "sparse, dense" or ""
 
+// The collective every PluginHost's aacher_host.get_extension(AACHER_COLLECTIVE_EXTENSION) returns (NULL: none,
+// a single process). Set by the MPI session before plugins are loaded; process-wide, as a process is one worker.
+void offer_collective(const aacher_collective *collective);
+
 class PluginHost {
  public:
   PluginHost();

@@ -308,6 +308,7 @@ int run_report(const ReportOptions &o) {
     if (r.setting.empty()) r.setting = csv_path.parent_path().filename().string();
 
     const CsvTable t = read_csv(csv_path.string());
+    if (t.rows.empty()) continue;  // a run stopped before its first epoch
     auto column = [&](const std::string &name) -> long {
       const auto it = std::find(t.header.begin(), t.header.end(), name);
       return it == t.header.end() ? -1 : long(it - t.header.begin());
@@ -491,14 +492,18 @@ int run_report(const ReportOptions &o) {
       shown.push_back(setting);
     }
     std::string gp = "# gnuplot script written by `aacher report`; edit and rerun here with: gnuplot " + stem + ".gp\n";
+    // The legend sits under each panel, about three settings to a row; the margin grows with the rows.
+    const size_t key_rows = (shown.size() + 2) / 3;
+    const std::string size = "1500," + std::to_string(390 + 20 * key_rows);
     gp += "if (strstrt(GPVAL_TERMINALS, 'pngcairo') > 0) {\n"
-          "  set terminal pngcairo size 1500,430 noenhanced font 'sans,10'\n"
+          "  set terminal pngcairo size " + size + " noenhanced font 'sans,10'\n"
           "} else {\n"
-          "  set terminal png size 1500,430 noenhanced\n"
+          "  set terminal png size " + size + " noenhanced\n"
           "}\n";
     gp += "set output '" + stem + ".png'\n";
     gp += "set multiplot layout 1,3 title " + gp_quote(env + " (mean over seeds, band: min-max)") + "\n";
-    gp += "set grid\nset key below horizontal\nset xlabel 'epoch'\nset style fill transparent solid 0.2 noborder\n";
+    gp += "set grid\nset key below horizontal\nset bmargin " + fixed(3.0 + 1.3 * double(key_rows), 1) +
+          "\nset xlabel 'epoch' offset 0,0.5\nset style fill transparent solid 0.2 noborder\n";
     const int col[kMetricCount] = {2, 5, 8};
     for (int m = 0; m < kMetricCount; ++m) {
       gp += "set title " + gp_quote(std::string(kMetrics[m].title)) + "\nset ylabel " +

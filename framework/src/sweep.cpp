@@ -210,12 +210,14 @@ class StatusLine {
   StatusLine() : tty_(::isatty(STDERR_FILENO) == 1) {}
   void show(const std::string &counts, const std::string &eta) {
     if (tty_) {
+      if (shown_ && counts + eta == last_) return;  // redraw only what changed
       std::fprintf(stderr, "\r\033[K%s%s", counts.c_str(), eta.c_str());
       shown_ = true;
+      last_ = counts + eta;
     } else if (counts != last_) {
       std::fprintf(stderr, "%s%s\n", counts.c_str(), eta.c_str());
+      last_ = counts;
     }
-    last_ = counts;
     std::fflush(stderr);
   }
   void say(const std::string &line) {
@@ -391,20 +393,36 @@ SweepPlan load_sweep(const std::string &file, int seeds, const std::string &out_
 
   const YAML::Node bases = root["bases"];
   if (!bases.IsDefined()) throw ConfigError(file + ": bases: missing (a list of config files)");
-  std::vector<std::string> base_files;
-  if (bases.IsScalar()) {
-    base_files.push_back(resolve_base(file, bases, "bases"));
+  // Each base: a path (its stem names its folder) or {config: PATH, name: FOLDER}.
+  std::vector<std::pair<std::string, std::string>> base_files;  // file, folder name
+  auto add_base = [&](const YAML::Node &n, const std::string &field) {
+    if (n.IsMap()) {
+      for (const auto &kv : n)
+        if (kv.first.Scalar() != "config" && kv.first.Scalar() != "name")
+          throw ConfigError(where(file, kv.first, field) + ": unknown key '" + kv.first.Scalar() +
+                            "' (a base is a path or {config: PATH, name: FOLDER})");
+      const std::string path = resolve_base(file, n["config"], field + ".config");
+      const YAML::Node name = n["name"];
+      if (name.IsDefined() && (!name.IsScalar() || !valid_setting_name(name.Scalar())))
+        throw ConfigError(where(file, name, field + ".name") + ": expected a folder name without '/', ',' or quotes");
+      base_files.push_back({path, name.IsDefined() ? name.Scalar() : fs::path(path).stem().string()});
+    } else {
+      const std::string path = resolve_base(file, n, field);
+      base_files.push_back({path, fs::path(path).stem().string()});
+    }
+  };
+  if (bases.IsScalar() || bases.IsMap()) {
+    add_base(bases, "bases");
   } else if (bases.IsSequence() && bases.size() > 0) {
-    for (size_t k = 0; k < bases.size(); ++k)
-      base_files.push_back(resolve_base(file, bases[k], "bases[" + std::to_string(k) + "]"));
+    for (size_t k = 0; k < bases.size(); ++k) add_base(bases[k], "bases[" + std::to_string(k) + "]");
   } else {
     throw ConfigError(where(file, bases, "bases") + ": expected a non-empty list of config files");
   }
   std::set<std::string> stems;
-  for (const std::string &b : base_files)
-    if (!stems.insert(fs::path(b).stem().string()).second)
-      throw ConfigError(where(file, bases, "bases") + ": two base configs have the file stem '" +
-                        fs::path(b).stem().string() + "' (it names their folder under out_dir)");
+  for (const auto &[b, stem] : base_files)
+    if (!stems.insert(stem).second)
+      throw ConfigError(where(file, bases, "bases") + ": two base configs have the folder name '" + stem +
+                        "' (their file stem or name:)");
 
   std::vector<SweepOverride> common;
   if (const YAML::Node n = root["set"]; n.IsDefined() && !n.IsNull()) {
@@ -462,12 +480,12 @@ SweepPlan load_sweep(const std::string &file, int seeds, const std::string &out_
   }
   if (seeds < 0) throw ConfigError("--seeds " + std::to_string(seeds) + ": expected a count >= 1");
 
-  for (const std::string &b : base_files)
+  for (const auto &[b, stem] : base_files)
     for (const auto &[name, o] : grid)
       for (long long s : seed_list) {
         SweepRun r;
         r.base = b;
-        r.base_stem = fs::path(b).stem().string();
+        r.base_stem = stem;
         r.setting = name;
         r.seed = s;
         r.dir = (fs::path(plan.out_dir) / r.base_stem / name / ("seed_" + std::to_string(s))).string();
@@ -547,6 +565,8 @@ int run_sweep(const SweepOptions &o) {
 
   SignalGuard signals;
   int stop_signal = 0;
+  Clock::time_point stopped_at;
+  int escalated = 0;  // 1: SIGTERM sent after the grace time, 2: SIGKILL too
   std::vector<double> finished_s;  // wall times of the runs that finished in this sweep, for the ETA
   size_t next = 0;
   auto count = [&](Status st) {
@@ -597,13 +617,29 @@ int run_sweep(const SweepOptions &o) {
     show();
     if (count(Status::running) == 0 && (stop_signal || next >= slots.size())) break;
 
-    if (const int sig = signals.wait(500)) {
-      if (!stop_signal)
-        line.say(std::string(sig == SIGINT ? "SIGINT" : "SIGTERM") + ": stopping the " +
-                 std::to_string(count(Status::running)) + " running runs; start the sweep again to resume them");
-      stop_signal = sig;
+    auto signal_runs = [&](int sig) {
       for (const Slot &s : slots)
         if (s.status == Status::running && ::kill(-s.pid, sig) != 0) ::kill(s.pid, sig);
+    };
+    if (const int sig = signals.wait(100)) {
+      if (!stop_signal) {
+        line.say(std::string(sig == SIGINT ? "SIGINT" : "SIGTERM") + ": stopping the " +
+                 std::to_string(count(Status::running)) + " running runs; start the sweep again to resume them");
+        stopped_at = Clock::now();
+      }
+      stop_signal = sig;
+      signal_runs(sig);
+    }
+    // A run that outlives the forwarded signal (it catches or ignores it) is made to stop.
+    if (stop_signal && count(Status::running) && escalated < 2) {
+      const double waited = std::chrono::duration<double>(Clock::now() - stopped_at).count();
+      const int next_sig = escalated == 0 ? SIGTERM : SIGKILL;
+      if (waited > o.stop_grace_s * (escalated == 0 ? 1 : 3)) {
+        line.say(std::to_string(count(Status::running)) + " runs still running " + duration_text(waited) +
+                 " after the signal: sending " + (next_sig == SIGTERM ? "SIGTERM" : "SIGKILL"));
+        signal_runs(next_sig);
+        ++escalated;
+      }
     }
     for (Slot &s : slots) {
       if (s.status != Status::running) continue;

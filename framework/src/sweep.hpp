@@ -17,7 +17,7 @@ struct SweepOverride {
 
 struct SweepRun {
   std::string base;       // the base config file (absolute)
-  std::string base_stem;  // its file stem: the first folder level under OUT
+  std::string base_stem;  // its file stem (or the name the sweep file gives it): the first folder level under OUT
   std::string setting;    // the setting's name: the second level
   long long seed = 0;
   std::string dir;        // OUT/<base stem>/<setting>/seed_<S>
@@ -49,10 +49,12 @@ struct SweepOptions {
   std::string out_dir;        // "": the file's out_dir
   std::string aacher_binary;  // "": this process's own executable (/proc/self/exe)
   bool dry_run = false;       // print what would run, start nothing, write nothing
+  double stop_grace_s = 10;   // after SIGINT/SIGTERM: runs still alive this long get SIGTERM, 3x as long SIGKILL
 };
 
 // Runs the sweep. Returns the exit code: 0 when every run finished, 1 when any failed, 128+signal when stopped
-// by SIGINT/SIGTERM (which are forwarded to the runs first). Throws ConfigError on a bad sweep file.
+// by SIGINT/SIGTERM (forwarded to the runs, which are then waited for; see stop_grace_s). Throws ConfigError on a
+// bad sweep file.
 int run_sweep(const SweepOptions &options);
 
 }  // namespace aacher::host

@@ -1,6 +1,6 @@
 # Built like any third-party plugin: against the installed (or build-tree) SDK alone.
 #   cmake -S plugins/pointmass -B build-pm -DAacherSDK_DIR=<prefix>/lib/cmake/AacherSDK && cmake --build build-pm
-cmake_minimum_required(VERSION 3.16)
+cmake_minimum_required(VERSION 3.17)
 project(aacher_pointmass C)
 find_package(AacherSDK 1 REQUIRED)
 aacher_add_plugin(pointmass pointmass.c)

@@ -3,8 +3,9 @@
 capsules plus joint-housing cylinders for the visuals. Python 3 standard library only.
 
 The shapes are coarse stand-ins sized from the public dimensions (link lengths 0.408 / 0.376 m, offsets
-0.1215 / 0.1025 / 0.094 m), not AUBO's CAD. Each collision capsule is its own file so a physics plugin can fit
-one capsule per <collision> element. The URDF lists the same shapes; if you change one here, change it there.
+0.1215 / 0.1025 / 0.094 m), not AUBO's CAD. Each collision capsule is its own file, named by one <collision>
+element of aubo_i5.urdf, so a physics plugin can fit one capsule per element (simbody_aubo does). A new
+capsule here needs a new <collision> element there.
 
 Run from anywhere:  python3 robots/aubo_i5/make_meshes.py   (the generated files are committed)
 """

@@ -16,6 +16,7 @@
 #include <mutex>
 #include <queue>
 #include <sstream>
+#include <tinyxml.h>
 #include <urdf_parser/urdf_parser.h>
 
 #include "aacher/robots/model.hpp"
@@ -46,7 +47,8 @@ std::mutex &console_mutex() {
 
 Eigen::Isometry3d to_iso(const urdf::Pose &p) {
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-  t.linear() = Eigen::Quaterniond(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z).normalized().toRotationMatrix();
+  t.linear() =
+      Eigen::Quaterniond(p.rotation.w, p.rotation.x, p.rotation.y, p.rotation.z).normalized().toRotationMatrix();
   t.translation() = Eigen::Vector3d(p.position.x, p.position.y, p.position.z);
   return t;
 }
@@ -124,14 +126,43 @@ bool inertia_ok(const Eigen::Matrix3d &I) {
   return e[0] + e[1] + tol >= e[2] && e[0] + e[2] + tol >= e[1] && e[1] + e[2] + tol >= e[0];
 }
 
+// Refuses loops before urdfdom sees them: it would build a reference cycle (and leak it) or give a vague
+// message. Broken XML is left to urdfdom, which says what is wrong.
+void check_tree(const std::string &xml, const std::string &file) {
+  TiXmlDocument doc;
+  doc.Parse(xml.c_str());
+  if (doc.Error()) return;
+  const TiXmlElement *robot = doc.FirstChildElement("robot");
+  if (!robot) return;
+  std::map<std::string, std::pair<std::string, std::string>> parent_of;  // child -> (parent link, joint)
+  for (const TiXmlElement *j = robot->FirstChildElement("joint"); j; j = j->NextSiblingElement("joint")) {
+    const char *name = j->Attribute("name");
+    const TiXmlElement *p = j->FirstChildElement("parent"), *c = j->FirstChildElement("child");
+    if (!name || !p || !c || !p->Attribute("link") || !c->Attribute("link")) continue;  // urdfdom reports these
+    const std::string child = c->Attribute("link");
+    auto [it, fresh] = parent_of.emplace(child, std::make_pair(std::string(p->Attribute("link")), std::string(name)));
+    if (!fresh)
+      fail(file, "<link name=\"" + child + "\"> is the child of two joints, <joint name=\"" + it->second.second +
+                     "\"> and <joint name=\"" + name + "\">: the joints form a loop");
+  }
+  for (const auto &entry : parent_of) {
+    std::string at = entry.first;
+    for (size_t hops = 0; parent_of.count(at); ++hops) {
+      at = parent_of.at(at).first;
+      if (hops > parent_of.size())
+        fail(file, "<joint name=\"" + entry.second.second + "\"> is part of a loop of joints (through <link name=\"" +
+                       at + "\">)");
+    }
+  }
+}
+
 }  // namespace
 
 std::shared_ptr<const TriangleMesh> load_mesh(const std::string &path, const Eigen::Vector3d &scale) {
   Assimp::Importer importer;
   // PreTransformVertices bakes node transforms (and COLLADA units) into the vertices: one flat mesh.
-  const aiScene *scene = importer.ReadFile(
-      path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices | aiProcess_PreTransformVertices |
-                aiProcess_SortByPType);
+  const aiScene *scene = importer.ReadFile(path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+                                                     aiProcess_PreTransformVertices | aiProcess_SortByPType);
   if (!scene || !scene->mRootNode || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE))
     throw LoadError(path + ": cannot read mesh: " + importer.GetErrorString());
   auto mesh = std::make_shared<TriangleMesh>();
@@ -161,6 +192,7 @@ RobotModel load_urdf(const std::string &path) {
   buffer << in.rdbuf();
   const std::string xml = buffer.str();
 
+  check_tree(xml, path);
   urdf::ModelInterfaceSharedPtr src;
   {
     std::lock_guard<std::mutex> lock(console_mutex());
@@ -226,11 +258,20 @@ RobotModel load_urdf(const std::string &path) {
       Joint joint;
       joint.name = j->name;
       switch (j->type) {
-        case urdf::Joint::REVOLUTE: joint.type = Joint::Type::Revolute; break;
-        case urdf::Joint::CONTINUOUS: joint.type = Joint::Type::Continuous; break;
-        case urdf::Joint::PRISMATIC: joint.type = Joint::Type::Prismatic; break;
-        case urdf::Joint::FIXED: joint.type = Joint::Type::Fixed; break;
-        default: fail(path, jw + ": type must be revolute, continuous, prismatic or fixed");
+        case urdf::Joint::REVOLUTE:
+          joint.type = Joint::Type::Revolute;
+          break;
+        case urdf::Joint::CONTINUOUS:
+          joint.type = Joint::Type::Continuous;
+          break;
+        case urdf::Joint::PRISMATIC:
+          joint.type = Joint::Type::Prismatic;
+          break;
+        case urdf::Joint::FIXED:
+          joint.type = Joint::Type::Fixed;
+          break;
+        default:
+          fail(path, jw + ": type must be revolute, continuous, prismatic or fixed");
       }
       joint.parent_link = id;
       joint.origin = to_iso(j->parent_to_joint_origin_transform);
@@ -245,8 +286,7 @@ RobotModel load_urdf(const std::string &path) {
         joint.upper = j->limits->upper;
         joint.effort = j->limits->effort;
         joint.velocity = j->limits->velocity;
-        if (joint.has_limits && !(joint.lower <= joint.upper))
-          fail(path, jw + " <limit>: lower > upper");
+        if (joint.has_limits && !(joint.lower <= joint.upper)) fail(path, jw + " <limit>: lower > upper");
       }
       if (j->dynamics) {
         joint.damping = j->dynamics->damping;
@@ -261,8 +301,10 @@ RobotModel load_urdf(const std::string &path) {
       todo.push(child);
     }
   }
-  for (size_t j = 0; j < model.joints.size(); ++j) model.links[model.joints[j].child_link].parent_joint = static_cast<int>(j);
-  if (model.links.size() != src->links_.size()) fail(path, "some links are not connected to the root link '" + root->name + "'");
+  for (size_t j = 0; j < model.joints.size(); ++j)
+    model.links[model.joints[j].child_link].parent_joint = static_cast<int>(j);
+  if (model.links.size() != src->links_.size())
+    fail(path, "some links are not connected to the root link '" + root->name + "'");
   // A link moved by a joint needs mass; massless links are fine only when welded (fixed) to something.
   for (const Joint &j : model.joints) {
     const Link &c = model.links[j.child_link];
@@ -296,7 +338,8 @@ std::vector<int> RobotModel::movable_joints() const {
   return out;
 }
 
-std::vector<Eigen::Isometry3d> RobotModel::link_poses(const std::vector<double> &q, const Eigen::Isometry3d &base) const {
+std::vector<Eigen::Isometry3d> RobotModel::link_poses(const std::vector<double> &q,
+                                                      const Eigen::Isometry3d &base) const {
   const std::vector<int> movable = movable_joints();
   if (q.size() != movable.size())
     throw std::invalid_argument("link_poses: expected " + std::to_string(movable.size()) + " joint positions, got " +

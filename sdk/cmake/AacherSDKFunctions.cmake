@@ -1,5 +1,4 @@
-# aacher_add_plugin(NAME src...) builds a loadable plugin `NAME.so` that exports only aacher_plugin_entry.
-set(_AACHER_SDK_FUNCTIONS_DIR "${CMAKE_CURRENT_LIST_DIR}")
+# aacher_add_plugin(NAME src...) (CMake >= 3.17) builds a loadable plugin `NAME.so` that exports only aacher_plugin_entry.
 function(aacher_add_plugin name)
   add_library(${name} MODULE ${ARGN})
   if(TARGET aacher_sdk)
@@ -14,6 +13,6 @@ function(aacher_add_plugin name)
     VISIBILITY_INLINES_HIDDEN ON)
   if(NOT APPLE)
     target_link_options(${name} PRIVATE
-      "LINKER:--version-script=${_AACHER_SDK_FUNCTIONS_DIR}/plugin.map" "LINKER:--no-undefined")
+      "LINKER:--version-script=${CMAKE_CURRENT_FUNCTION_LIST_DIR}/plugin.map" "LINKER:--no-undefined")
   endif()
 endfunction()

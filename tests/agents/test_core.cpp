@@ -459,6 +459,28 @@ TEST(Learner, SameSeedGivesIdenticalParameters) {
   EXPECT_NE(std::memcmp(a.data(), d.data(), a.size() * sizeof(float)), 0);
 }
 
+TEST(Learner, CollectiveOfOneWorkerGivesTheSameBits) {
+  // With a collective, Adam runs as one pass after the all-reduce; without, per member inside the gradient
+  // tasks. One worker whose all-reduce changes nothing must give exactly the same parameters.
+  aacher_collective one{};
+  one.rank = 0;
+  one.size = 1;
+  one.allreduce_sum_f32 = [](const aacher_collective *, float *, uint64_t) { return AACHER_OK; };
+  one.allreduce_sum_f64 = [](const aacher_collective *, double *, uint64_t) { return AACHER_OK; };
+  one.broadcast = [](const aacher_collective *, void *, uint64_t) { return AACHER_OK; };
+  auto run = [&](const aacher_collective *c) {
+    point_task::Reward reward;
+    Learner L("aacher", small_config(3, 2), point_env(10), &reward.table, 5, c);
+    store(L, random_episodes(5, 10, 2, true));
+    L.train(6);
+    std::vector<float> all = L.actor_params();
+    all.insert(all.end(), L.critic_params().begin(), L.critic_params().end());
+    all.insert(all.end(), L.critic_adam().v.begin(), L.critic_adam().v.end());
+    return all;
+  };
+  EXPECT_EQ(run(nullptr), run(&one));
+}
+
 TEST(Checkpoint, RoundTripContinuesIdentically) {
   point_task::Reward reward;
   const std::string path = temp_path("roundtrip.ckpt");

@@ -1,12 +1,11 @@
 # AUBO-i5 description, its Simbody model and the AuboReach plugin (owner: aubo helper). Names: aubo.*
 add_executable(test_aubo_sim test_aubo_sim.cpp)
-set_target_properties(test_aubo_sim PROPERTIES CXX_STANDARD 17)  # shares aubo_sim's (C++17) interface
 target_link_libraries(test_aubo_sim PRIVATE aubo_sim GTest::gtest_main)
 target_compile_definitions(test_aubo_sim PRIVATE AACHER_AUBO_URDF="${AACHER_AUBO_URDF}")
 gtest_discover_tests(test_aubo_sim TEST_PREFIX "aubo." DISCOVERY_TIMEOUT 30)
 
 add_executable(test_aubo_env test_aubo_env.cpp)
-target_link_libraries(test_aubo_env PRIVATE aacher_sdk GTest::gtest_main ${CMAKE_DL_LIBS})
+target_link_libraries(test_aubo_env PRIVATE aacher_sdk GTest::gtest_main Threads::Threads ${CMAKE_DL_LIBS})
 target_compile_definitions(test_aubo_env PRIVATE AUBO_PLUGIN="$<TARGET_FILE:simbody_aubo>"
                                                  AACHER_AUBO_URDF="${AACHER_AUBO_URDF}")
 add_dependencies(test_aubo_env simbody_aubo)

@@ -10,6 +10,7 @@
 #include <cstring>
 #include <map>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace {
@@ -230,6 +231,30 @@ TEST(Env, SeededResetReproducesBitForBit) {
   for (int j = 0; j < 8; ++j) EXPECT_EQ(fresh.obs[j], a[j]);
 }
 
+TEST(Env, InstancesStepInParallelThreadsAsAlone) {
+  // The host steps many instances from a thread pool: each must be independent of the others.
+  auto episode = [](Env &e, uint64_t seed) {
+    e.reset(seed);
+    std::vector<float> out;
+    uint64_t rs = seed;
+    for (int t = 0; t < 30; ++t) {
+      e.step(action(rs));
+      out.insert(out.end(), e.ag.begin(), e.ag.end());
+    }
+    return out;
+  };
+  Env a("AuboReach"), b("AuboReach");
+  ASSERT_NE(a.env, nullptr);
+  ASSERT_NE(b.env, nullptr);
+  const auto alone_a = episode(a, 21), alone_b = episode(b, 22);
+  std::vector<float> par_a, par_b;
+  std::thread ta([&] { par_a = episode(a, 21); }), tb([&] { par_b = episode(b, 22); });
+  ta.join();
+  tb.join();
+  EXPECT_EQ(par_a, alone_a);
+  EXPECT_EQ(par_b, alone_b);
+}
+
 TEST(Env, GoalsAndStartsAreUniformAndCollisionFree) {
   Env e("AuboReach");
   ASSERT_NE(e.env, nullptr) << e.error;
@@ -318,7 +343,7 @@ TEST(Env, KinematicModeIsTheAuthorsEnv) {
   Env e("AuboReachFixed", o);
   ASSERT_NE(e.env, nullptr) << e.error;
   e.reset(4);
-  std::vector<double> q(e.ag.begin(), e.ag.end());
+  std::vector<double> q(e.ag.begin(), e.ag.end());  // float-rounded start: compare to 1e-6
   uint64_t rs = 3;
   for (int t = 0; t < 20; ++t) {
     const std::vector<float> a = action(rs);
@@ -326,7 +351,7 @@ TEST(Env, KinematicModeIsTheAuthorsEnv) {
     if (r.truncated) break;
     for (int j = 0; j < 4; ++j) {
       q[j] = std::clamp(q[j] + 0.05 * static_cast<double>(a[j]), -1.7, 1.7);
-      EXPECT_EQ(e.ag[j], static_cast<float>(q[j]));
+      EXPECT_NEAR(e.ag[j], q[j], 1e-6);  // q started from the float observation
     }
   }
 }

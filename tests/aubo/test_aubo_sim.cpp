@@ -233,6 +233,12 @@ TEST(Collision, SegmentDistance) {
 
 TEST(Collision, HomeIsFreeFloorAndSelfAreDetected) {
   AuboSim sim(options());
+  EXPECT_EQ(sim.capsules().size(), 8u);
+  // Groups: base | shoulder (2 capsules) | upperArm | foreArm | wrist1+2+3 (welded). Pairs not across one
+  // driven joint: base-upperArm, base-foreArm, base-wrist x3, shoulder x2 - foreArm, shoulder x2 - wrist x3,
+  // upperArm - wrist x3 = 1 + 1 + 3 + 2 + 6 + 3 = 16, none touching at home.
+  EXPECT_EQ(sim.checked_pairs(), 16u);
+  EXPECT_TRUE(sim.home_overlaps().empty()) << sim.home_overlaps().front();
   EXPECT_EQ(sim.collision_at({0, 0, 0, 0}), "");
   EXPECT_EQ(sim.collision_at({-0.503, 0.605, -1.676, 1.391}), "");  // the fixed goal of AuboReachFixed
   // Upper arm nearly horizontal, forearm folded down past vertical: the wrist goes through the floor.

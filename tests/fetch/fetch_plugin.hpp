@@ -22,7 +22,8 @@ namespace fetch_test {
 inline void host_log(const aacher_host *, aacher_log_level, const char *, const char *) {}
 inline const void *host_ext(const aacher_host *, const char *) { return nullptr; }
 inline const aacher_host &host() {
-  static const aacher_host h{{AACHER_ABI_MAJOR, AACHER_ABI_MINOR, AACHER_ABI_PATCH}, "fetch-tests", nullptr, host_log, host_ext};
+  static const aacher_host h{
+      {AACHER_ABI_MAJOR, AACHER_ABI_MINOR, AACHER_ABI_PATCH}, "fetch-tests", nullptr, host_log, host_ext};
   return h;
 }
 

@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <random>
+#include <thread>
 
 #include "fetch_plugin.hpp"
 
@@ -35,10 +36,12 @@ bool run_episode(Env &env, uint64_t seed, Policy &&policy) {
     const std::array<float, 4> a = policy(env, t);
     r = env.step(a);
     if (trace)
-      std::printf("seed %d t %2d a %5.2f %5.2f %5.2f %5.2f grip %.3f %.3f %.3f obj %.3f %.3f %.3f goal %.3f %.3f %.3f fingers %.3f %.3f\n",
-                  int(seed), t, a[0], a[1], a[2], a[3], env.grip()[0], env.grip()[1], env.grip()[2], env.achieved()[0],
-                  env.achieved()[1], env.achieved()[2], env.desired()[0], env.desired()[1], env.desired()[2],
-                  env.obs().size() > 10 ? env.obs()[9] : env.obs()[3], env.obs().size() > 10 ? env.obs()[10] : env.obs()[4]);
+      std::printf(
+          "seed %d t %2d a %5.2f %5.2f %5.2f %5.2f grip %.3f %.3f %.3f obj %.3f %.3f %.3f goal %.3f %.3f %.3f fingers "
+          "%.3f %.3f\n",
+          int(seed), t, a[0], a[1], a[2], a[3], env.grip()[0], env.grip()[1], env.grip()[2], env.achieved()[0],
+          env.achieved()[1], env.achieved()[2], env.desired()[0], env.desired()[1], env.desired()[2],
+          env.obs().size() > 10 ? env.obs()[9] : env.obs()[3], env.obs().size() > 10 ? env.obs()[10] : env.obs()[4]);
   }
   return r.success != 0;
 }
@@ -60,7 +63,8 @@ std::array<float, 4> push_policy(const Env &env, int) {
   if (low && off < 0.035f) {
     if (d < 0.01f) return {0, 0, 0, -1};
     const float reach = std::min(d, 0.05f);  // slow down near the goal: the box slides on after a push
-    std::array<float, 4> a = towards(grip, {box[0] - (back - 0.02f - reach) * dx, box[1] - (back - 0.02f - reach) * dy, box[2]}, -1, 8.0f);
+    std::array<float, 4> a =
+        towards(grip, {box[0] - (back - 0.02f - reach) * dx, box[1] - (back - 0.02f - reach) * dy, box[2]}, -1, 8.0f);
     const float n = std::hypot(a[0], a[1]);
     if (n > 0.5f) a[0] *= 0.5f / n, a[1] *= 0.5f / n;
     return a;
@@ -81,7 +85,8 @@ struct PickPolicy {
     const bool held = closing >= 0 && t - closing >= 4;
     if (closing < 0) {
       const V3 above{box[0], box[1], box[2] + 0.08f};
-      if (dist_xy(grip, box) > 0.01f) return towards(grip, grip[2] < box[2] + 0.06f ? V3{grip[0], grip[1], above[2]} : above, 1);
+      if (dist_xy(grip, box) > 0.01f)
+        return towards(grip, grip[2] < box[2] + 0.06f ? V3{grip[0], grip[1], above[2]} : above, 1);
       if (grip[2] - box[2] > 0.005f) return towards(grip, box, 1);
       closing = t;
     }
@@ -191,7 +196,8 @@ TEST(Spec, ShapesPerTask) {
       EXPECT_EQ(s.action.high[k], 1.0f);
     }
     EXPECT_EQ(s.max_episode_steps, 50u);
-    const auto *g = static_cast<const aacher_goal_env *>(env.raw()->get_extension(env.raw(), AACHER_GOAL_ENV_EXTENSION));
+    const auto *g =
+        static_cast<const aacher_goal_env *>(env.raw()->get_extension(env.raw(), AACHER_GOAL_ENV_EXTENSION));
     ASSERT_NE(g, nullptr);
     EXPECT_EQ(g->observation_index, 0u);
     EXPECT_EQ(g->achieved_goal_index, 1u);
@@ -209,8 +215,8 @@ TEST(Spec, ObservationLayout) {
   env.reset(3);
   const auto &o = env.obs();
   for (int k = 0; k < 3; ++k) {
-    EXPECT_FLOAT_EQ(o[3 + k], env.achieved()[k]);          // object_pos is the achieved goal
-    EXPECT_NEAR(o[6 + k], o[3 + k] - o[k], 1e-6);          // object_rel_pos
+    EXPECT_FLOAT_EQ(o[3 + k], env.achieved()[k]);  // object_pos is the achieved goal
+    EXPECT_NEAR(o[6 + k], o[3 + k] - o[k], 1e-6);  // object_rel_pos
   }
   EXPECT_NEAR(o[9], 0.0f, 1e-4);  // fingers closed
   EXPECT_NEAR(o[10], 0.0f, 1e-4);
@@ -237,7 +243,8 @@ TEST(Sampling, RangesAndOffsets) {
       const V3 start = slide ? V3{1.34f, 0.75f, 0.44f} : init;
       EXPECT_LT(dist(grip, start), 2e-3) << id;
       if (task == "FetchReach") {
-        for (int k = 0; k < 3; ++k) EXPECT_LE(std::fabs(goal[k] - start[k]), target_range + 1e-3) << id << " seed " << s;
+        for (int k = 0; k < 3; ++k)
+          EXPECT_LE(std::fabs(goal[k] - start[k]), target_range + 1e-3) << id << " seed " << s;
         continue;
       }
       const V3 obj = env.object();
@@ -280,7 +287,8 @@ TEST(Reward, StepRewardEqualsComputeReward) {
   for (const char *type : {"sparse", "dense"}) {
     for (const char *id : kTasks) {
       Env env(id, {{"reward_type", type}});
-      const auto *g = static_cast<const aacher_goal_env *>(env.raw()->get_extension(env.raw(), AACHER_GOAL_ENV_EXTENSION));
+      const auto *g =
+          static_cast<const aacher_goal_env *>(env.raw()->get_extension(env.raw(), AACHER_GOAL_ENV_EXTENSION));
       aacher_goal_reward *rw = g->create_reward(env.raw());
       std::mt19937 rng(7);
       std::uniform_real_distribution<float> u(-1, 1);
@@ -309,7 +317,8 @@ TEST(Reward, DetachedRewardOutlivesInstanceAndIsVectorised) {
   aacher_goal_reward *rw = nullptr;
   {
     Env env("FetchPush", {{"distance_threshold", "0.1"}});
-    const auto *g = static_cast<const aacher_goal_env *>(env.raw()->get_extension(env.raw(), AACHER_GOAL_ENV_EXTENSION));
+    const auto *g =
+        static_cast<const aacher_goal_env *>(env.raw()->get_extension(env.raw(), AACHER_GOAL_ENV_EXTENSION));
     rw = g->create_reward(env.raw());
   }
   const float a[9] = {0, 0, 0, 1, 1, 1, 0, 0, 0};
@@ -355,6 +364,34 @@ TEST(Determinism, SeededEpisodesAreBitIdentical) {
   }
 }
 
+// The host may step instances on a thread pool: concurrent instances must give the sequential results.
+TEST(Determinism, ConcurrentInstancesMatchSequential) {
+  auto trace = [](const char *id, uint64_t seed) {
+    Env env(id);
+    std::vector<float> out;
+    std::mt19937 rng(static_cast<unsigned>(seed));
+    std::uniform_real_distribution<float> u(-1, 1);
+    for (int ep = 0; ep < 2; ++ep) {
+      env.reset(seed + static_cast<uint64_t>(ep));
+      for (int t = 0; t < 50; ++t) {
+        env.step({u(rng), u(rng), u(rng), u(rng)});
+        out.insert(out.end(), env.obs().begin(), env.obs().end());
+      }
+    }
+    return out;
+  };
+  const std::vector<float> a = trace("FetchPickAndPlace", 1), b = trace("FetchPush", 2);
+  std::vector<float> ca, cb;
+  std::thread ta([&] { ca = trace("FetchPickAndPlace", 1); });
+  std::thread tb([&] { cb = trace("FetchPush", 2); });
+  ta.join();
+  tb.join();
+  ASSERT_EQ(a.size(), ca.size());
+  ASSERT_EQ(b.size(), cb.size());
+  EXPECT_EQ(std::memcmp(a.data(), ca.data(), a.size() * sizeof(float)), 0);
+  EXPECT_EQ(std::memcmp(b.data(), cb.data(), b.size() * sizeof(float)), 0);
+}
+
 // The arm reaches the corners of the goal region, with the gripper pointing down.
 TEST(Workspace, GripperReachesTheGoalRegion) {
   Env env("FetchReach");
@@ -374,7 +411,8 @@ TEST(Workspace, GripperReachesTheGoalRegion) {
 TEST(Scripted, ReachSucceeds) {
   Env env("FetchReach");
   int ok = 0;
-  for (uint64_t s = 0; s < 10; ++s) ok += run_episode(env, s, [](const Env &e, int) { return towards(e.grip(), goal_of(e), -1); });
+  for (uint64_t s = 0; s < 10; ++s)
+    ok += run_episode(env, s, [](const Env &e, int) { return towards(e.grip(), goal_of(e), -1); });
   EXPECT_EQ(ok, 10);
 }
 
@@ -424,9 +462,11 @@ TEST(Random, RarelySucceeds) {
     std::mt19937 rng(5);
     std::uniform_real_distribution<float> u(-1, 1);
     int ok = 0;
-    for (uint64_t s = 0; s < 20; ++s) ok += run_episode(env, 100 + s, [&](const Env &, int) {
-      return std::array<float, 4>{u(rng), u(rng), u(rng), u(rng)};
-    });
+    for (uint64_t s = 0; s < 20; ++s)
+      ok += run_episode(env, 100 + s, [&](const Env &, int) {
+        return std::array<float, 4>{u(rng), u(rng), u(rng), u(rng)};
+      });
     EXPECT_LE(ok, 4) << id << ": random success " << ok << "/20";
+    std::printf("%s: random policy success %d/20\n", id, ok);
   }
 }

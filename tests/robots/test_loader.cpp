@@ -62,11 +62,13 @@ std::string xlink(const std::string &name, const std::string &body = kInertial) 
   return "<link name=\"" + name + "\">" + body + "</link>\n";
 }
 std::string xjoint(const std::string &name, const std::string &type, const std::string &parent,
-                  const std::string &child, const std::string &extra = "") {
-  return "<joint name=\"" + name + "\" type=\"" + type + "\"><parent link=\"" + parent + "\"/><child link=\"" +
-         child + "\"/>" + extra + "</joint>\n";
+                   const std::string &child, const std::string &extra = "") {
+  return "<joint name=\"" + name + "\" type=\"" + type + "\"><parent link=\"" + parent + "\"/><child link=\"" + child +
+         "\"/>" + extra + "</joint>\n";
 }
-std::string robot(const std::string &body) { return "<?xml version=\"1.0\"?>\n<robot name=\"r\">\n" + body + "</robot>\n"; }
+std::string robot(const std::string &body) {
+  return "<?xml version=\"1.0\"?>\n<robot name=\"r\">\n" + body + "</robot>\n";
+}
 
 // Expects load_urdf(path) to throw a LoadError whose message contains the file name and every `parts`.
 void expect_refused(const std::string &path, std::initializer_list<const char *> parts) {
@@ -89,20 +91,20 @@ TEST_F(Loader, GoodChainWithPrimitivesAndMeshes) {
       "<visual><origin xyz=\"0 0 0.2\"/><geometry><mesh filename=\"package://mybot/meshes/cube.stl\" scale=\"0.1 0.2 "
       "0.3\"/></geometry><material name=\"red\"><color rgba=\"1 0 0 1\"/></material></visual>"
       "<collision><geometry><box size=\"0.1 0.2 0.3\"/></geometry></collision>";
-  const std::string p = write(
-      "mybot.urdf",
-      robot(xlink("base", "") + xlink("l1", std::string(kInertial) + visual_mesh) +
-            xlink("l2", std::string(kInertial) +
-                           "<collision><geometry><mesh filename=\"meshes/tetra.obj\"/></geometry></collision>"
-                           "<visual><geometry><cylinder radius=\"0.05\" length=\"0.4\"/></geometry></visual>") +
-            xlink("tool", "") +
-            xjoint("j1", "revolute", "base", "l1",
-                  "<origin xyz=\"0 0 0.5\" rpy=\"0 0 0\"/><axis xyz=\"0 0 2\"/>"
-                  "<limit lower=\"-1\" upper=\"1\" effort=\"30\" velocity=\"2\"/><dynamics damping=\"0.5\"/>") +
-            xjoint("j2", "prismatic", "l1", "l2",
-                  "<origin xyz=\"1 0 0\"/><axis xyz=\"1 0 0\"/><limit lower=\"0\" upper=\"0.3\" effort=\"10\" "
-                  "velocity=\"1\"/>") +
-            xjoint("jt", "fixed", "l2", "tool", "<origin xyz=\"0.1 0 0\"/>")));
+  const std::string p =
+      write("mybot.urdf",
+            robot(xlink("base", "") + xlink("l1", std::string(kInertial) + visual_mesh) +
+                  xlink("l2", std::string(kInertial) +
+                                  "<collision><geometry><mesh filename=\"meshes/tetra.obj\"/></geometry></collision>"
+                                  "<visual><geometry><cylinder radius=\"0.05\" length=\"0.4\"/></geometry></visual>") +
+                  xlink("tool", "") +
+                  xjoint("j1", "revolute", "base", "l1",
+                         "<origin xyz=\"0 0 0.5\" rpy=\"0 0 0\"/><axis xyz=\"0 0 2\"/>"
+                         "<limit lower=\"-1\" upper=\"1\" effort=\"30\" velocity=\"2\"/><dynamics damping=\"0.5\"/>") +
+                  xjoint("j2", "prismatic", "l1", "l2",
+                         "<origin xyz=\"1 0 0\"/><axis xyz=\"1 0 0\"/><limit lower=\"0\" upper=\"0.3\" effort=\"10\" "
+                         "velocity=\"1\"/>") +
+                  xjoint("jt", "fixed", "l2", "tool", "<origin xyz=\"0.1 0 0\"/>")));
   const auto m = load_urdf(p);
   EXPECT_EQ(m.name, "r");
   ASSERT_EQ(m.links.size(), 4u);
@@ -161,9 +163,9 @@ TEST_F(Loader, GoodChainWithPrimitivesAndMeshes) {
 
 TEST_F(Loader, PackageUriFindsNamedAncestor) {
   write_tetra_obj("mypkg/meshes/t.obj");
-  const std::string p =
-      write("mypkg/urdf/r.urdf",
-            robot(xlink("base", "<visual><geometry><mesh filename=\"package://mypkg/meshes/t.obj\"/></geometry></visual>")));
+  const std::string p = write(
+      "mypkg/urdf/r.urdf",
+      robot(xlink("base", "<visual><geometry><mesh filename=\"package://mypkg/meshes/t.obj\"/></geometry></visual>")));
   const auto m = load_urdf(p);
   EXPECT_EQ(fs::path(m.links[0].visuals[0].mesh_file), (dir_ / "mypkg/meshes/t.obj").lexically_normal());
 }
@@ -186,8 +188,9 @@ TEST_F(Loader, RefusesMissingMesh) {
 
 TEST_F(Loader, RefusesUnreadableMesh) {
   write("meshes/junk.stl", "this is not a mesh");
-  const std::string p = write(
-      "m.urdf", robot(xlink("base", "<collision><geometry><mesh filename=\"meshes/junk.stl\"/></geometry></collision>")));
+  const std::string p =
+      write("m.urdf",
+            robot(xlink("base", "<collision><geometry><mesh filename=\"meshes/junk.stl\"/></geometry></collision>")));
   expect_refused(p, {"<link name=\"base\">", "<collision>", "junk.stl"});
 }
 
@@ -207,7 +210,8 @@ TEST_F(Loader, RefusesNonPositiveMass) {
 }
 
 TEST_F(Loader, RefusesBadInertia) {
-  const std::string bad = "<inertial><mass value=\"1\"/><inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" iyy=\"-1\" iyz=\"0\" izz=\"1\"/></inertial>";
+  const std::string bad =
+      "<inertial><mass value=\"1\"/><inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" iyy=\"-1\" iyz=\"0\" izz=\"1\"/></inertial>";
   expect_refused(write("i.urdf", robot(xlink("base", bad))), {"<link name=\"base\">", "<inertia>"});
   const std::string tri = "<inertial><mass value=\"1\"/><inertia ixx=\"1\" iyy=\"1\" izz=\"3\"/></inertial>";
   expect_refused(write("t.urdf", robot(xlink("base", tri))), {"<link name=\"base\">", "triangle"});
@@ -216,14 +220,15 @@ TEST_F(Loader, RefusesBadInertia) {
 TEST_F(Loader, RefusesMovedLinkWithoutInertial) {
   const std::string p = write("n.urdf", robot(xlink("base") + xlink("arm", "") +
                                               xjoint("j", "revolute", "base", "arm",
-                                                    "<limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/>")));
+                                                     "<limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/>")));
   expect_refused(p, {"<link name=\"arm\">", "<joint name=\"j\">", "no <inertial>"});
 }
 
 TEST_F(Loader, RefusesLoop) {
   // a -> b -> c -> a: every link has a parent, so there is no root, or c gets two parents.
-  const std::string p = write("loop.urdf", robot(xlink("base") + xlink("a") + xlink("b") + xjoint("j0", "fixed", "base", "a") +
-                                                 xjoint("j1", "fixed", "a", "b") + xjoint("j2", "fixed", "b", "a")));
+  const std::string p =
+      write("loop.urdf", robot(xlink("base") + xlink("a") + xlink("b") + xjoint("j0", "fixed", "base", "a") +
+                               xjoint("j1", "fixed", "a", "b") + xjoint("j2", "fixed", "b", "a")));
   try {
     load_urdf(p);
     FAIL() << "loop accepted";
@@ -234,13 +239,14 @@ TEST_F(Loader, RefusesLoop) {
                 msg.find("loop") != std::string::npos || msg.find("root") != std::string::npos)
         << msg;
   }
-  const std::string cyc = write("cycle.urdf", robot(xlink("a") + xlink("b") + xjoint("j1", "fixed", "a", "b") +
-                                                    xjoint("j2", "fixed", "b", "a")));
+  const std::string cyc = write(
+      "cycle.urdf", robot(xlink("a") + xlink("b") + xjoint("j1", "fixed", "a", "b") + xjoint("j2", "fixed", "b", "a")));
   expect_refused(cyc, {});
 }
 
 TEST_F(Loader, RefusesTwoRoots) {
-  const std::string p = write("roots.urdf", robot(xlink("base") + xlink("other") + xlink("a") + xjoint("j", "fixed", "base", "a")));
+  const std::string p =
+      write("roots.urdf", robot(xlink("base") + xlink("other") + xlink("a") + xjoint("j", "fixed", "base", "a")));
   expect_refused(p, {"root"});
 }
 

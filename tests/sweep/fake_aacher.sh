@@ -1,9 +1,11 @@
 #!/bin/bash
 # A stand-in for `aacher train` in the sweep tests: it takes the same arguments, writes a run folder the way the
 # real loop does (config.yaml, progress.csv one row per epoch, checkpoints/latest after each epoch) and can be told
-# to fail (--set fake.fail=1) or to hang after its first epoch (seed $FAKE_HANG_SEED while $FAKE_HANG_FILE exists).
+# to fail (--set fake.fail=1), to hang after its first epoch (seed $FAKE_HANG_SEED while $FAKE_HANG_FILE exists)
+# or to ignore SIGINT ($FAKE_IGNORE_INT set).
 # Every start and end is appended to $FAKE_LOG: "start|resume DIR PID TIME" and "end DIR PID TIME".
 set -eu
+[ -z "${FAKE_IGNORE_INT:-}" ] || trap '' INT  # a run that ignores SIGINT: the sweep must escalate
 [ "${1:-}" = train ] || { echo "fake aacher: expected 'train', got '${1:-}'" >&2; exit 64; }
 shift
 echo "fake aacher args: $*"
@@ -55,7 +57,7 @@ for ((e = start; e < epochs; ++e)); do
   echo "$e,0.$seed$e,-$e.5,-$seed,$e" >> "$dir/progress.csv"
   printf 'epoch_%04d\n' "$e" > "$dir/checkpoints/latest"
   if [ "$seed" = "${FAKE_HANG_SEED:-}" ] && [ -e "${FAKE_HANG_FILE:-/nonexistent}" ]; then
-    while :; do sleep 0.05; done
+    exec sleep 1000  # one process that dies of the signal (a bash loop may survive a SIGINT between commands)
   fi
 done
 echo "end $dir $$ $(now)" >> "$FAKE_LOG"

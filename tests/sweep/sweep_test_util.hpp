@@ -153,6 +153,22 @@ inline int wait_for(pid_t pid, int seconds) {
   return -1;
 }
 
+// run_report with its stdout captured (and released whatever happens, so a failure message is not swallowed).
+// Returns its exit code, or -1 with the exception's message in `error`.
+template <class Report, class Options>
+int report_quiet(Report report, const Options &o, std::string *error = nullptr) {
+  ::testing::internal::CaptureStdout();
+  int rc = -1;
+  try {
+    rc = report(o);
+  } catch (const std::exception &e) {
+    if (error) *error = e.what();
+    else ADD_FAILURE() << "report failed: " << e.what();
+  }
+  ::testing::internal::GetCapturedStdout();
+  return rc;
+}
+
 // A valid PNG of non-trivial size: the 8-byte signature, an IHDR chunk first, and more than 2 KB.
 inline void check_png(const std::string &path) {
   ASSERT_TRUE(fs::exists(path)) << path;

@@ -102,9 +102,7 @@ TEST(EndToEnd, PointMassSweepInterruptResumeReport) {
 
   ReportOptions ro;
   ro.dir = s / "out";
-  ::testing::internal::CaptureStdout();
-  ASSERT_EQ(run_report(ro), 0);
-  ::testing::internal::GetCapturedStdout();
+  ASSERT_EQ(report_quiet(run_report, ro), 0);
   check_summary(s / "out/summary.csv", files);
   const std::string md = read(s / "out/summary.md");
   EXPECT_NE(md.find("| Setting | PointMass |"), std::string::npos) << md;

@@ -89,11 +89,12 @@ TEST(Report, Table1EnvNames) {
 TEST(Report, AggregatesTablesAndPlots) {
   Scratch s;
   const auto files = write_runs(s);
+  // A run stopped before its first epoch: an empty progress.csv, left out.
+  write(s / "runs/FetchPush/A10C10/seed_4/config.yaml", "env:\n  id: FetchPush\nagent:\n  id: aacher\n");
+  write(s / "runs/FetchPush/A10C10/seed_4/progress.csv", "");
   ReportOptions o;
   o.dir = s / "runs";
-  ::testing::internal::CaptureStdout();
-  ASSERT_EQ(run_report(o), 0);
-  ::testing::internal::GetCapturedStdout();
+  ASSERT_EQ(report_quiet(run_report, o), 0);
 
   check_summary(s / "runs/summary.csv", files);
 
@@ -131,9 +132,7 @@ TEST(Report, AggregatesTablesAndPlots) {
   o.epoch = 1;
   o.out_dir = s / "epoch1";
   o.plots = false;
-  ::testing::internal::CaptureStdout();
-  ASSERT_EQ(run_report(o), 0);
-  ::testing::internal::GetCapturedStdout();
+  ASSERT_EQ(report_quiet(run_report, o), 0);
   const std::string md1 = read(s / "epoch1/summary.md");
   EXPECT_NE(md1.find("| A10C10 | " + cell(f("AuboReach", "A10C10"), "test/success_rate", 1, 3) + " (1) | "),
             std::string::npos)
@@ -149,14 +148,9 @@ TEST(Report, MissingGnuplotNamesThePackage) {
   o.dir = s / "runs";
   PathGuard path;
   setenv("PATH", (s / "empty").c_str(), 1);
-  ::testing::internal::CaptureStdout();
-  try {
-    run_report(o);
-    ADD_FAILURE() << "no error without gnuplot";
-  } catch (const std::runtime_error &e) {
-    EXPECT_NE(std::string(e.what()).find("install the Debian package gnuplot-nox"), std::string::npos) << e.what();
-  }
-  ::testing::internal::GetCapturedStdout();
+  std::string error;
+  EXPECT_EQ(report_quiet(run_report, o, &error), -1);
+  EXPECT_NE(error.find("install the Debian package gnuplot-nox"), std::string::npos) << error;
   EXPECT_TRUE(fs::exists(s / "runs/summary.csv"));  // the tables come first
   EXPECT_TRUE(fs::exists(s / "runs/summary.md"));
 }
@@ -184,9 +178,7 @@ TEST(Report, SingleRunFolder) {
   ReportOptions o;
   o.dir = dir;
   o.plots = false;
-  ::testing::internal::CaptureStdout();
-  ASSERT_EQ(run_report(o), 0);
-  ::testing::internal::GetCapturedStdout();
+  ASSERT_EQ(report_quiet(run_report, o), 0);
   const auto rows = read_rows(dir + "/summary.csv");
   ASSERT_EQ(rows.size(), 2u);
   EXPECT_EQ(rows[1].at("env"), "Slide");

@@ -69,7 +69,7 @@ class FakeEnv {
     setenv("FAKE_SLEEP", "0.15", 1);
   }
   ~FakeEnv() {
-    for (const char *v : {"FAKE_LOG", "FAKE_SLEEP", "FAKE_HANG_SEED", "FAKE_HANG_FILE"}) unsetenv(v);
+    for (const char *v : {"FAKE_LOG", "FAKE_SLEEP", "FAKE_HANG_SEED", "FAKE_HANG_FILE", "FAKE_IGNORE_INT"}) unsetenv(v);
   }
 };
 
@@ -104,6 +104,13 @@ TEST(LoadSweep, GridSeedsAndOverrides) {
   EXPECT_EQ(load_sweep(file, 1).runs.size(), 4u);  // --seeds 1
   EXPECT_EQ(load_sweep(file, 5).runs.size(), 20u);
   EXPECT_EQ(load_sweep(file, 0, "elsewhere").runs[0].dir, "elsewhere/a/DDPG+HER/seed_1");
+
+  write(file, "bases: [{config: ../a.yaml, name: first}, ../b.yaml]\nseeds: 1\n");  // no grid: "default"
+  const SweepPlan named = load_sweep(file);
+  ASSERT_EQ(named.runs.size(), 2u);
+  EXPECT_EQ(named.runs[0].dir, "runs/sweeps/x/first/default/seed_1");
+  EXPECT_EQ(named.runs[0].base, fs::weakly_canonical(s / "configs/a.yaml").string());
+  EXPECT_EQ(named.runs[1].dir, "runs/sweeps/x/b/default/seed_1");
 
   write(file, "bases: ../a.yaml\nsettings: {A1C1: {agent.ensemble: A1C1}}\nseeds: [7, 3, 11]\n");
   const SweepPlan l = load_sweep(file, 2);
@@ -143,7 +150,9 @@ TEST(LoadSweep, BadInputNamesFileAndField) {
   e = error_of("bases: [a.yaml]\nsettings: {X: {agent.id: aacher}}\n");
   EXPECT_NE(e.find("seeds: missing"), std::string::npos) << e;
   e = error_of("bases: [a.yaml, a.yaml]\n" + ok_tail);
-  EXPECT_NE(e.find("two base configs have the file stem 'a'"), std::string::npos) << e;
+  EXPECT_NE(e.find("two base configs have the folder name 'a'"), std::string::npos) << e;
+  e = error_of("bases: [{config: a.yaml, nmae: x}]\n" + ok_tail);
+  EXPECT_NE(e.find(file + ":1: bases[0]: unknown key 'nmae'"), std::string::npos) << e;
   e = error_of("bases: [a.yaml\n");
   EXPECT_NE(e.find("not valid YAML"), std::string::npos) << e;
 }
@@ -154,7 +163,7 @@ TEST(LoadSweep, RepoSweepFiles) {
   const SweepPlan adcp = load_sweep((dir / "aubo_reach_adcp.yaml").string());
   EXPECT_EQ(adcp.settings, (std::vector<std::string>{"DDPG+HER", "A1C3", "A3C1", "A3C3", "A5C5", "A10C10", "A20C20"}));
   EXPECT_EQ(adcp.runs.size(), 7u * 20u);
-  EXPECT_EQ(adcp.runs[20].dir, "runs/sweeps/aubo_reach_adcp/aubo_reach_ddpg_her/A1C3/seed_1");
+  EXPECT_EQ(adcp.runs[20].dir, "runs/sweeps/aubo_reach_adcp/aubo_reach/A1C3/seed_1");
   EXPECT_EQ(load_sweep((dir / "aubo_reach_adcp.yaml").string(), 3).runs.size(), 7u * 3u);
   try {
     const SweepPlan t1 = load_sweep((dir / "paper_table1.yaml").string());
@@ -206,7 +215,8 @@ TEST(Sweep, JobsLimitHonoured) {
   // One process at a time with --jobs 1 (the folders are done: a second sweep starts nothing).
   ASSERT_EQ(run_sweep(options(file, 1)), 0);
   EXPECT_EQ(fake_log(s / "fake.log").size(), 12u);
-  for (const auto &r : sweep_json(s)["runs"]) EXPECT_EQ(r["action"], "skip");
+  const nlohmann::json again = sweep_json(s);
+  for (const auto &r : again["runs"]) EXPECT_EQ(r["action"], "skip");
 }
 
 TEST(Sweep, FailedRunIsReportedAndOthersFinish) {
@@ -301,12 +311,44 @@ TEST(Sweep, InterruptThenRestartSkipsFinishedAndResumesTheRest) {
   ReportOptions ro;
   ro.dir = s / "out";
   ro.plots = false;
-  ::testing::internal::CaptureStdout();
-  EXPECT_EQ(run_report(ro), 0);
-  ::testing::internal::GetCapturedStdout();
+  EXPECT_EQ(report_quiet(run_report, ro), 0);
   check_summary(s / "out/summary.csv",
                 {{{"FakeEnv", "A"}, {s / "out/base/A/seed_1/progress.csv", s / "out/base/A/seed_2/progress.csv"}},
                  {{"FakeEnv", "B"}, {s / "out/base/B/seed_1/progress.csv", s / "out/base/B/seed_2/progress.csv"}}});
+}
+
+TEST(Sweep, RunIgnoringSigintGetsSigtermAfterTheGraceTime) {
+  Scratch s;
+  FakeEnv env(s);
+  setenv("FAKE_HANG_SEED", "1", 1);
+  setenv("FAKE_HANG_FILE", (s / "hang").c_str(), 1);
+  setenv("FAKE_IGNORE_INT", "1", 1);
+  write(s / "hang", "");
+  const std::string file = sweep_file(s, "  A: {agent.id: aacher}\n", "1", 3);
+  SweepOptions o = options(file, 1);
+  o.stop_grace_s = 0.3;
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    int rc = 99;
+    try {
+      rc = run_sweep(o);
+    } catch (...) {
+    }
+    _exit(rc);
+  }
+  const std::string run = s / "out/base/A/seed_1";
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (!fs::exists(run + "/checkpoints/latest") && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // into its `sleep`
+  ASSERT_EQ(kill(child, SIGINT), 0);
+  const int st = wait_for(child, 20);
+  ASSERT_TRUE(st >= 0 && WIFEXITED(st));
+  EXPECT_EQ(WEXITSTATUS(st), 128 + SIGINT);
+  const nlohmann::json j = sweep_json(s);
+  EXPECT_EQ(j["runs"][0]["status"], "interrupted");
+  EXPECT_EQ(j["runs"][0]["signal"], SIGTERM);  // SIGINT was ignored; the escalation stopped it
 }
 
 TEST(Sweep, DryRunStartsNothing) {

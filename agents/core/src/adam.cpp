@@ -22,22 +22,26 @@ void for_chunks(size_t n, ThreadPool *pool, F &&f) {
 }
 }  // namespace
 
-void Adam::update(float *params, const float *grad, ThreadPool *pool) {
+float Adam::begin_step() {
   ++step;
   const double t = double(step);
-  const float a = float(double(lr) * std::sqrt(1.0 - std::pow(double(beta2), t)) / (1.0 - std::pow(double(beta1), t)));
-  const float b1 = beta1, b2 = beta2, e = eps;
-  float *mp = m.data(), *vp = v.data();
-  for_chunks(m.size(), pool, [&](size_t begin, size_t end) {
-    // Eigen arrays: vectorised sqrt (a plain loop with std::sqrt is not, because of errno).
-    using Arr = Eigen::Map<Eigen::ArrayXf>;
-    const Eigen::Index n = Eigen::Index(end - begin);
-    Arr mi(mp + begin, n), vi(vp + begin, n), p(params + begin, n);
-    Eigen::Map<const Eigen::ArrayXf> g(grad + begin, n);
-    mi = b1 * mi + (1.0f - b1) * g;
-    vi = b2 * vi + (1.0f - b2) * g.square();
-    p -= a * mi / (vi.sqrt() + e);
-  });
+  return float(double(lr) * std::sqrt(1.0 - std::pow(double(beta2), t)) / (1.0 - std::pow(double(beta1), t)));
+}
+
+void Adam::apply(float *params, const float *grad, size_t begin, size_t end, float a) {
+  // Eigen arrays: vectorised sqrt (a plain loop with std::sqrt is not, because of errno).
+  using Arr = Eigen::Map<Eigen::ArrayXf>;
+  const Eigen::Index n = Eigen::Index(end - begin);
+  Arr mi(m.data() + begin, n), vi(v.data() + begin, n), p(params + begin, n);
+  Eigen::Map<const Eigen::ArrayXf> g(grad + begin, n);
+  mi = beta1 * mi + (1.0f - beta1) * g;
+  vi = beta2 * vi + (1.0f - beta2) * g.square();
+  p -= a * mi / (vi.sqrt() + eps);
+}
+
+void Adam::update(float *params, const float *grad, ThreadPool *pool) {
+  const float a = begin_step();
+  for_chunks(m.size(), pool, [&](size_t begin, size_t end) { apply(params, grad, begin, end, a); });
 }
 
 void polyak_update(float *target, const float *main, size_t n, float polyak, ThreadPool *pool) {

@@ -43,14 +43,14 @@ struct Reader {
     pos += sizeof(T);
     return v;
   }
-  template <class T>
-  std::vector<T> get_array(size_t expect = SIZE_MAX) {
+  template <class T, class Vec = std::vector<T>>
+  Vec get_array(size_t expect = SIZE_MAX) {
     const uint64_t n = get<uint64_t>();
     if (expect != SIZE_MAX && n != expect)
       throw std::runtime_error("a block has " + std::to_string(n) + " values where " + std::to_string(expect) +
                                " were expected");
     if (n > (size - pos) / sizeof(T)) throw std::runtime_error("file is truncated");
-    std::vector<T> v(n);
+    Vec v(n);
     std::memcpy(v.data(), data + pos, n * sizeof(T));
     pos += n * sizeof(T);
     return v;

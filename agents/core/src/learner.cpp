@@ -120,7 +120,7 @@ void Learner::normalise_og(const float *o, const float *g, float *dst) const {
   g_stats_.normalise(dst + O, dst + O);
 }
 
-void Learner::allreduce(std::vector<float> &v) const {
+void Learner::allreduce(AlignedFloats &v) const {
   if (!collective_) return;
   if (collective_->allreduce_sum_f32(collective_, v.data(), v.size()) != AACHER_OK)
     throw std::runtime_error("gradient all-reduce failed");
@@ -254,7 +254,7 @@ void Learner::forward_all(const Batch &batch, bool need_targets) {
     for (size_t k = 0; k < size_t(A) * n; ++k) pi[k] = mu * std::tanh(out[k]);
   });
   // Mean actions, summed in actor order.
-  auto mean_of = [&](const std::vector<float> &pis, std::vector<float> &ubar) {
+  auto mean_of = [&](const AlignedFloats &pis, AlignedFloats &ubar) {
     std::copy_n(pis.data(), size_t(A) * n, ubar.data());
     for (uint32_t i = 1; i < D; ++i)
       for (size_t k = 0; k < size_t(A) * n; ++k) ubar[k] += pis[i * stride + k];
@@ -340,7 +340,13 @@ float Learner::actor_loss_at(const Batch &batch, const float *u) {
   return float(-qsum / n + cfg_.action_l2 * l2 / (double(n) * A));
 }
 
-Losses Learner::compute_gradients(const Batch &batch) {
+Losses Learner::compute_gradients(const Batch &batch) { return gradients(batch, false); }
+
+Losses Learner::gradients(const Batch &batch, bool step) {
+  // step: apply each member's Adam step in the task that computed its gradient, while it is in cache. Only
+  // without a collective (gradients must be all-reduced first); elementwise, so the bits are the same.
+  const float a_critic = step ? critic_adam_.begin_step() : 0.0f;
+  const float a_actor = step ? actor_adam_.begin_step() : 0.0f;
   prepare_inputs(batch);
   forward_all(batch, true);
   const Losses L = losses_from_forward(batch, true);
@@ -355,6 +361,9 @@ Losses Learner::compute_gradients(const Batch &batch) {
                      critic_g_.data() + m * critic_.member_size(), nullptr);
     critic_.backward(m, critic_p_.data(), critic_in_.data(), critic_tr_, n, n, critic_dout_.data() + n, nullptr,
                      critic_dx_.data() + m * Ic * B_);
+    if (step)  // member m's parameters are not read again in this update
+      critic_adam_.apply(critic_p_.data(), critic_g_.data(), m * critic_.member_size(),
+                         (m + 1) * critic_.member_size(), a_critic);
   });
   // d actor_loss / d mean action, summed over critics in order, plus the L2 term.
   const float mu = cfg_.max_u, inv_mu = 1.0f / mu;
@@ -373,16 +382,24 @@ Losses Learner::compute_gradients(const Batch &batch) {
     for (size_t k = 0; k < size_t(A) * n; ++k) dz[k] = dubar_row_[k] / float(D) * (mu - pi[k] * pi[k] * inv_mu);
     actor_.backward(i, actor_p_.data(), actor_in_.data(), actor_tr_, 0, n, dz,
                     actor_g_.data() + i * actor_.member_size(), nullptr);
+    if (step)
+      actor_adam_.apply(actor_p_.data(), actor_g_.data(), i * actor_.member_size(), (i + 1) * actor_.member_size(),
+                        a_actor);
   });
   return L;
 }
 
 Losses Learner::train_batch(const Batch &batch) {
-  const Losses L = compute_gradients(batch);
-  allreduce(critic_g_);
-  allreduce(actor_g_);
-  critic_adam_.update(critic_p_.data(), critic_g_.data(), &pool_);
-  actor_adam_.update(actor_p_.data(), actor_g_.data(), &pool_);
+  Losses L;
+  if (!collective_) {
+    L = gradients(batch, true);
+  } else {
+    L = gradients(batch, false);
+    allreduce(critic_g_);
+    allreduce(actor_g_);
+    critic_adam_.update(critic_p_.data(), critic_g_.data(), &pool_);
+    actor_adam_.update(actor_p_.data(), actor_g_.data(), &pool_);
+  }
   ++updates_;
   critic_loss_sum_ += L.critic;
   actor_loss_sum_ += L.actor;
@@ -534,12 +551,12 @@ void Learner::load(const std::string &path) {
 
     // Parse everything into copies, then commit, so a refusal leaves the learner unchanged.
     const size_t na = actor_p_.size(), nc = critic_p_.size();
-    auto ap = r.get_array<float>(na), cp = r.get_array<float>(nc), atp = r.get_array<float>(na),
-         ctp = r.get_array<float>(nc);
+    auto ap = r.get_array<float, AlignedFloats>(na), cp = r.get_array<float, AlignedFloats>(nc),
+         atp = r.get_array<float, AlignedFloats>(na), ctp = r.get_array<float, AlignedFloats>(nc);
     Adam aa = actor_adam_, ca = critic_adam_;
     for (auto [adam, n] : {std::pair<Adam *, size_t>{&aa, na}, {&ca, nc}}) {
-      adam->m = r.get_array<float>(n);
-      adam->v = r.get_array<float>(n);
+      adam->m = r.get_array<float, AlignedFloats>(n);
+      adam->v = r.get_array<float, AlignedFloats>(n);
       adam->step = r.get<uint64_t>();
     }
     Normaliser os = o_stats_, gs = g_stats_;

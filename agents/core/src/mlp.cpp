@@ -62,8 +62,11 @@ size_t EnsembleMlp::trace_member_floats(uint32_t capacity) const { return per_co
 
 EnsembleMlp::Trace EnsembleMlp::make_trace(uint32_t capacity) const {
   Trace t;
-  t.capacity = capacity;
-  t.data.assign(trace_member_floats(capacity) * members_, 0.0f);
+  // Every sub-block starts at (offset x capacity) floats: a capacity that is a multiple of 16 puts each one on
+  // a 64-byte boundary whatever the requested size, so Eigen's vectorised reductions take the same path and a
+  // forward gives the same bits in a trace of any capacity (act() on 2 rows after a resume, or after 10).
+  t.capacity = (capacity + 15u) / 16u * 16u;
+  t.data.assign(trace_member_floats(t.capacity) * members_, 0.0f);
   return t;
 }
 

@@ -7,6 +7,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "aacher/learning/aligned.hpp"
+
 namespace aacher::learning {
 
 class ThreadPool;
@@ -16,7 +18,7 @@ struct Adam {
   float beta1 = 0.9f;
   float beta2 = 0.999f;
   float eps = 1e-8f;
-  std::vector<float> m, v;  // first and second moments, one per parameter
+  AlignedFloats m, v;  // first and second moments, one per parameter
   uint64_t step = 0;        // steps taken
 
   void resize(size_t n) { m.assign(n, 0.0f), v.assign(n, 0.0f), step = 0; }
@@ -24,6 +26,11 @@ struct Adam {
   // m = beta1 m + (1 - beta1) g; v = beta2 v + (1 - beta2) g^2; params -= a * m / (sqrt(v) + eps).
   // Element-wise, so splitting it over the pool's threads gives the same bits.
   void update(float *params, const float *grad, ThreadPool *pool);
+
+  // The same step split in two, so parts can be applied where their gradients are computed:
+  // begin_step() advances `step` and returns the step size a; apply() updates elements [begin, end).
+  float begin_step();
+  void apply(float *params, const float *grad, size_t begin, size_t end, float a);
 };
 
 // target = polyak * target + (1 - polyak) * main, for n parameters.

@@ -94,7 +94,7 @@ class Learner {
   // (batch.n x action_dim, row-major); for checking mean_action_grad().
   float actor_loss_at(const Batch &batch, const float *u);
   // dActorLoss/d(mean action) of the last compute_gradients, batch.n x action_dim row-major.
-  const std::vector<float> &mean_action_grad() const { return dubar_row_; }
+  const AlignedFloats &mean_action_grad() const { return dubar_row_; }
 
   // Checkpoints (format in learner.cpp). save() writes path.tmp, fsyncs and renames.
   void save(const std::string &path, bool with_replay) const;
@@ -103,12 +103,12 @@ class Learner {
   void load(const std::string &path);
 
   // Parameters and gradients as flat arrays: actors member after member, critics likewise.
-  std::vector<float> &actor_params() { return actor_p_; }
-  std::vector<float> &critic_params() { return critic_p_; }
-  std::vector<float> &target_actor_params() { return actor_tp_; }
-  std::vector<float> &target_critic_params() { return critic_tp_; }
-  const std::vector<float> &actor_grad() const { return actor_g_; }
-  const std::vector<float> &critic_grad() const { return critic_g_; }
+  AlignedFloats &actor_params() { return actor_p_; }
+  AlignedFloats &critic_params() { return critic_p_; }
+  AlignedFloats &target_actor_params() { return actor_tp_; }
+  AlignedFloats &target_critic_params() { return critic_tp_; }
+  const AlignedFloats &actor_grad() const { return actor_g_; }
+  const AlignedFloats &critic_grad() const { return critic_g_; }
   const EnsembleMlp &actor_net() const { return actor_; }
   const EnsembleMlp &critic_net() const { return critic_; }
   Adam &actor_adam() { return actor_adam_; }
@@ -132,8 +132,9 @@ class Learner {
   void prepare_inputs(const Batch &batch);
   void forward_all(const Batch &batch, bool need_targets);
   Losses losses_from_forward(const Batch &batch, bool fill_douts);
+  Losses gradients(const Batch &batch, bool step);
   void normalise_og(const float *o, const float *g, float *dst) const;
-  void allreduce(std::vector<float> &v) const;
+  void allreduce(AlignedFloats &v) const;
 
   std::string agent_id_;
   LearnerConfig cfg_;
@@ -143,7 +144,7 @@ class Learner {
   ThreadPool pool_;
 
   EnsembleMlp actor_, critic_;
-  std::vector<float> actor_p_, critic_p_, actor_tp_, critic_tp_, actor_g_, critic_g_;
+  AlignedFloats actor_p_, critic_p_, actor_tp_, critic_tp_, actor_g_, critic_g_;
   Adam actor_adam_, critic_adam_;
   Normaliser o_stats_, g_stats_;
   std::unique_ptr<Replay> replay_;
@@ -155,21 +156,21 @@ class Learner {
   // Training workspace, sized from batch_size once.
   uint32_t B_;
   Batch batch_;
-  std::vector<float> actor_in_, actor_in2_, critic_in_, target_critic_in_;  // column per sample
+  AlignedFloats actor_in_, actor_in2_, critic_in_, target_critic_in_;  // column per sample
   EnsembleMlp::Trace actor_tr_, target_actor_tr_, critic_tr_, target_critic_tr_;
-  std::vector<float> pi_, target_pi_;        // per actor: action_dim x B (max_u * tanh)
-  std::vector<float> ubar_, target_ubar_;    // action_dim x B
-  std::vector<float> q_, y_;                 // B
+  AlignedFloats pi_, target_pi_;        // per actor: action_dim x B (max_u * tanh)
+  AlignedFloats ubar_, target_ubar_;    // action_dim x B
+  AlignedFloats q_, y_;                 // B
   AlignedFloats critic_dout_, actor_dout_;  // 1 x 2B; per actor A x B (reduced by Eigen: aligned)
-  std::vector<float> critic_dx_;           // per critic in x B
-  std::vector<float> dubar_row_;
+  AlignedFloats critic_dx_;           // per critic in x B
+  AlignedFloats dubar_row_;
   // act() workspace, grown to the largest n seen.
   uint32_t act_cap_ = 0;
-  std::vector<float> act_in_, act_cin_, act_u_;
+  AlignedFloats act_in_, act_cin_, act_u_;
   EnsembleMlp::Trace act_actor_tr_, act_critic_tr_;
   // store_episodes() workspace for the normaliser's HER samples.
   Batch norm_batch_;
-  std::vector<float> clip_buf_;
+  AlignedFloats clip_buf_;
 };
 
 }  // namespace aacher::learning

@@ -15,31 +15,10 @@
 #include <cstdint>
 #include <vector>
 
+#include "aacher/learning/aligned.hpp"
 #include "aacher/learning/rng.hpp"
 
 namespace aacher::learning {
-
-// Float storage whose data() is 64-byte aligned. Eigen's vectorised reductions (LayerNorm means, bias
-// gradients) sum in an order that depends on the address modulo the packet size, so buffers that feed them
-// are aligned: the same seed then gives the same bits whatever addresses malloc returns.
-class AlignedFloats {
- public:
-  void assign(size_t n, float value) { store_.assign(n + kPad, value), size_ = n; }
-  size_t size() const { return size_; }
-  float *data() { return align(store_.data()); }
-  const float *data() const { return align(const_cast<float *>(store_.data())); }
-  float &operator[](size_t i) { return data()[i]; }
-  const float &operator[](size_t i) const { return data()[i]; }
-
- private:
-  static constexpr size_t kPad = 16;  // malloc gives >= 16 bytes alignment: at most 12 floats to skip
-  static float *align(float *p) {
-    const auto a = reinterpret_cast<uintptr_t>(p);
-    return reinterpret_cast<float *>((a + 63) & ~uintptr_t(63));
-  }
-  std::vector<float> store_;
-  size_t size_ = 0;
-};
 
 struct MlpShape {
   uint32_t in = 0;

@@ -9,6 +9,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "aacher/learning/aligned.hpp"
+
 #include "aacher/agent.h"
 
 namespace aacher::learning {
@@ -26,8 +28,8 @@ class Normaliser {
   // out = clip((x - mean) / std, -clip, clip) for one row of dim values; out may have a stride.
   void normalise(const float *x, float *out) const;
 
-  const std::vector<float> &mean() const { return mean_; }
-  const std::vector<float> &std() const { return std_; }
+  const AlignedFloats &mean() const { return mean_; }
+  const AlignedFloats &std() const { return std_; }
   // Recomputes mean/std from the totals (after they were set, e.g. by a checkpoint load).
   void refresh();
 
@@ -39,7 +41,7 @@ class Normaliser {
   uint32_t dim_ = 0;
   double eps_ = 0.01, clip_ = 5.0;
   std::vector<double> pending_;  // sum (dim), sumsq (dim), count (1): one buffer for one all-reduce
-  std::vector<float> mean_, std_;
+  AlignedFloats mean_, std_;
 };
 
 }  // namespace aacher::learning

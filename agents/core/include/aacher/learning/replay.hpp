@@ -10,6 +10,8 @@
 #include <memory>
 #include <vector>
 
+#include "aacher/learning/aligned.hpp"
+
 #include "aacher/agent.h"
 #include "aacher/learning/rng.hpp"
 
@@ -18,7 +20,7 @@ namespace aacher::learning {
 // A batch of transitions, row-major (one transition per row).
 struct Batch {
   uint32_t n = 0;
-  std::vector<float> o, o2, ag, ag2, g, u, r;  // n x obs, n x obs, n x goal, n x goal, n x goal, n x action, n
+  AlignedFloats o, o2, ag, ag2, g, u, r;  // n x obs, n x obs, n x goal, n x goal, n x goal, n x action, n
   std::vector<uint32_t> episode, t, goal_t;     // where each came from: slot, step, index of the goal's ag
   void resize(uint32_t rows, uint32_t obs_dim, uint32_t goal_dim, uint32_t action_dim);
 };
