@@ -17,6 +17,8 @@
 #include "log.hpp"
 #include "mpi_session.hpp"
 #include "plugin_host.hpp"
+#include "report.hpp"
+#include "sweep.hpp"
 
 namespace fs = std::filesystem;
 using namespace aacher::host;
@@ -249,6 +251,24 @@ int main(int argc, char **argv) {
   eval->add_option("--checkpoint", ro.checkpoint, "the agent checkpoint to load")->required()->type_name("PATH");
   add_sets(eval);
 
+  SweepOptions so;
+  auto *sweep = app.add_subcommand("sweep", "run a grid of configs x settings x seeds, each an `aacher train` process");
+  sweep->add_option("SWEEP", so.file, "the sweep file (YAML), e.g. configs/sweeps/paper_table1.yaml")->required();
+  sweep->add_option("-j,--jobs", so.jobs, "runs at a time")->check(CLI::Range(1, 1024));
+  sweep->add_option("--seeds", so.seeds, "run N seeds (the file's first N) instead of the file's")
+      ->check(CLI::Range(1, 1000000));
+  sweep->add_option("--out", so.out_dir, "put the runs here instead of the file's out_dir");
+  sweep->add_flag("--dry-run", so.dry_run, "print each run's action (start, resume, skip) and command; start nothing");
+
+  ReportOptions rep;
+  bool no_plots = false;
+  auto *report = app.add_subcommand("report", "aggregate a run or sweep folder: summary.csv, summary.md, PNG plots");
+  report->add_option("DIR", rep.dir, "a run folder or a sweep folder")->required();
+  report->add_option("--epoch", rep.epoch, "the table's epoch, counted from 0 as in progress.csv (default: the last)")
+      ->check(CLI::NonNegativeNumber);
+  report->add_option("--out", rep.out_dir, "write the files here instead of into DIR");
+  report->add_flag("--no-plots", no_plots, "write the tables only (no gnuplot needed)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError &e) {
@@ -276,6 +296,11 @@ int main(int argc, char **argv) {
       std::cout << (failed ? "FAILED: " + std::to_string(failed) + " of " : "all ") << results.size()
                 << " checks" << (failed ? "" : " passed") << "\n";
       return failed ? 1 : 0;
+    }
+    if (*sweep) return run_sweep(so);
+    if (*report) {
+      rep.plots = !no_plots;
+      return run_report(rep);
     }
   } catch (const ConfigError &e) {
     std::fprintf(stderr, "aacher: error: %s\n", e.what());

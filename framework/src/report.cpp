@@ -38,9 +38,8 @@ struct Metric {
   const char *title;   // panel / table title
   int decimals;        // in the Markdown table
 };
-const Metric kMetrics[] = {{"test/success_rate", "Success rate", 3},
-                           {"test/reward", "Reward", 2},
-                           {"test/mean_Q", "Mean Q", 3}};
+const Metric kMetrics[] = {
+    {"test/success_rate", "Success rate", 3}, {"test/reward", "Reward", 2}, {"test/mean_Q", "Mean Q", 3}};
 constexpr int kMetricCount = 3;
 
 const char *const kTable1Envs[] = {"AuboReach", "Reach", "Push", "Slide", "PickAndPlace"};
@@ -224,10 +223,10 @@ void run_gnuplot(const std::string &gnuplot, const std::string &dir, const std::
   while (::waitpid(pid, &st, 0) < 0)
     if (errno != EINTR) throw std::runtime_error(std::string("waiting for gnuplot: ") + std::strerror(errno));
   if (!WIFEXITED(st) || WEXITSTATUS(st) != 0)
-    throw std::runtime_error("gnuplot failed on " + (fs::path(dir) / script).string() + " (" +
-                             (WIFEXITED(st) ? "exit code " + std::to_string(WEXITSTATUS(st))
-                                            : "signal " + std::to_string(WTERMSIG(st))) +
-                             "); its messages are above");
+    throw std::runtime_error(
+        "gnuplot failed on " + (fs::path(dir) / script).string() + " (" +
+        (WIFEXITED(st) ? "exit code " + std::to_string(WEXITSTATUS(st)) : "signal " + std::to_string(WTERMSIG(st))) +
+        "); its messages are above");
 }
 
 using GroupKey = std::pair<std::string, std::string>;  // env label, setting
@@ -317,7 +316,8 @@ int run_report(const ReportOptions &o) {
     long cols[kMetricCount];
     for (int m = 0; m < kMetricCount; ++m) cols[m] = column(kMetrics[m].column);
     if (std::all_of(cols, cols + kMetricCount, [](long c) { return c < 0; }))
-      throw ConfigError("report: " + csv_path.string() + ": has none of the columns test/success_rate, test/reward, "
+      throw ConfigError("report: " + csv_path.string() +
+                        ": has none of the columns test/success_rate, test/reward, "
                         "test/mean_Q");
     for (size_t k = 0; k < t.rows.size(); ++k) {
       const auto &row = t.rows[k];
@@ -404,9 +404,9 @@ int run_report(const ReportOptions &o) {
       at[key] = e;
       ++votes[e];
     }
-    const long long main_epoch =
-        std::max_element(votes.begin(), votes.end(), [](const auto &a, const auto &b) { return a.second < b.second; })
-            ->first;
+    const long long main_epoch = std::max_element(votes.begin(), votes.end(), [](const auto &a, const auto &b) {
+                                   return a.second < b.second;
+                                 })->first;
     std::string md = "# Results: " + o.dir + "\n\n";
     md += std::to_string(runs.size()) + " runs. Each cell: our mean over seeds \u00b1 standard error at epoch " +
           std::to_string(main_epoch) + (o.epoch >= 0 ? "" : " (the last epoch every seed of the cell reached)") +
@@ -454,7 +454,8 @@ int run_report(const ReportOptions &o) {
           const auto n = g->second.runs_at.find(at.at(g->first));
           std::vector<double> walls;
           for (const Run *r : g->second.runs) walls.push_back(r->wall_s);
-          cell = std::to_string(n == g->second.runs_at.end() ? 0 : n->second) + " seeds, " +
+          const size_t seeds = n == g->second.runs_at.end() ? 0 : n->second;
+          cell = std::to_string(seeds) + (seeds == 1 ? " seed, " : " seeds, ") +
                  duration_text(stats(walls).mean);
         }
         md += " " + cell + " |";
@@ -469,12 +470,14 @@ int run_report(const ReportOptions &o) {
   if (!o.plots) return 0;
   const std::string gnuplot = find_in_path("gnuplot");
   if (gnuplot.empty())
-    throw std::runtime_error("gnuplot is not installed (not found on PATH): install the Debian package gnuplot-nox "
-                             "(scripts/install-deps.sh does), or pass --no-plots; summary.csv and summary.md are written");
+    throw std::runtime_error(
+        "gnuplot is not installed (not found on PATH): install the Debian package gnuplot-nox "
+        "(scripts/install-deps.sh does), or pass --no-plots; summary.csv and summary.md are written");
   for (const std::string &env : envs) {
     const std::string stem = "plot_" + file_label(env);
-    std::string dat = "# written by aacher report: per setting one block (gnuplot index) of\n"
-                      "# epoch, then mean min max of test/success_rate, test/reward, test/mean_Q\n";
+    std::string dat =
+        "# written by aacher report: per setting one block (gnuplot index) of\n"
+        "# epoch, then mean min max of test/success_rate, test/reward, test/mean_Q\n";
     std::vector<std::string> shown;
     for (const std::string &setting : settings) {
       const auto g = groups.find({env, setting});
@@ -495,26 +498,31 @@ int run_report(const ReportOptions &o) {
     // The legend sits under each panel, about three settings to a row; the margin grows with the rows.
     const size_t key_rows = (shown.size() + 2) / 3;
     const std::string size = "1500," + std::to_string(390 + 20 * key_rows);
-    gp += "if (strstrt(GPVAL_TERMINALS, 'pngcairo') > 0) {\n"
-          "  set terminal pngcairo size " + size + " noenhanced font 'sans,10'\n"
-          "} else {\n"
-          "  set terminal png size " + size + " noenhanced\n"
-          "}\n";
+    gp +=
+        "if (strstrt(GPVAL_TERMINALS, 'pngcairo') > 0) {\n"
+        "  set terminal pngcairo size " +
+        size +
+        " noenhanced font 'sans,10'\n"
+        "} else {\n"
+        "  set terminal png size " +
+        size +
+        " noenhanced\n"
+        "}\n";
     gp += "set output '" + stem + ".png'\n";
     gp += "set multiplot layout 1,3 title " + gp_quote(env + " (mean over seeds, band: min-max)") + "\n";
     gp += "set grid\nset key below horizontal\nset bmargin " + fixed(3.0 + 1.3 * double(key_rows), 1) +
           "\nset xlabel 'epoch' offset 0,0.5\nset style fill transparent solid 0.2 noborder\n";
     const int col[kMetricCount] = {2, 5, 8};
     for (int m = 0; m < kMetricCount; ++m) {
-      gp += "set title " + gp_quote(std::string(kMetrics[m].title)) + "\nset ylabel " +
-            gp_quote(kMetrics[m].column) + "\n";
+      gp += "set title " + gp_quote(std::string(kMetrics[m].title)) + "\nset ylabel " + gp_quote(kMetrics[m].column) +
+            "\n";
       std::string plot = "plot ";
       for (size_t k = 0; k < shown.size(); ++k) {
         const std::string i = std::to_string(k), c = std::to_string(col[m]), lc = std::to_string(k + 1);
-        plot += std::string(k ? ", \\\n     " : "") + "'" + stem + ".dat' index " + i + " using 1:" +
-                std::to_string(col[m] + 1) + ":" + std::to_string(col[m] + 2) +
-                " with filledcurves lc " + lc + " notitle, \\\n     '' index " + i + " using 1:" + c +
-                " with linespoints lw 2 pt 7 ps 0.4 lc " + lc + " title " + gp_quote(shown[k]);
+        plot += std::string(k ? ", \\\n     " : "") + "'" + stem + ".dat' index " + i +
+                " using 1:" + std::to_string(col[m] + 1) + ":" + std::to_string(col[m] + 2) + " with filledcurves lc " +
+                lc + " notitle, \\\n     '' index " + i + " using 1:" + c + " with linespoints lw 2 pt 7 ps 0.4 lc " +
+                lc + " title " + gp_quote(shown[k]);
       }
       gp += plot + "\n";
     }

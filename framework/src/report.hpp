@@ -18,10 +18,10 @@ namespace aacher::host {
 std::string table1_env(const std::string &env_id);
 
 struct ReportOptions {
-  std::string dir;         // a run folder or a sweep folder (searched recursively for progress.csv)
-  long long epoch = -1;    // the table's epoch as progress.csv counts it (from 0); -1: the last
-  std::string out_dir;     // "": dir
-  bool plots = true;       // false: tables only (no gnuplot needed)
+  std::string dir;       // a run folder or a sweep folder (searched recursively for progress.csv)
+  long long epoch = -1;  // the table's epoch as progress.csv counts it (from 0); -1: the last
+  std::string out_dir;   // "": dir
+  bool plots = true;     // false: tables only (no gnuplot needed)
 };
 
 // Returns the exit code (0). Throws ConfigError for a bad folder or epoch, std::runtime_error when gnuplot is

@@ -173,20 +173,28 @@ enum class Status { pending, running, done, failed, interrupted };
 
 const char *status_name(Status s) {
   switch (s) {
-    case Status::pending: return "pending";
-    case Status::running: return "running";
-    case Status::done: return "done";
-    case Status::failed: return "failed";
-    case Status::interrupted: return "interrupted";
+    case Status::pending:
+      return "pending";
+    case Status::running:
+      return "running";
+    case Status::done:
+      return "done";
+    case Status::failed:
+      return "failed";
+    case Status::interrupted:
+      return "interrupted";
   }
   return "?";
 }
 
 const char *action_name(RunState s) {
   switch (s) {
-    case RunState::start: return "start";
-    case RunState::resume: return "resume";
-    case RunState::done: return "skip";
+    case RunState::start:
+      return "start";
+    case RunState::resume:
+      return "resume";
+    case RunState::done:
+      return "skip";
   }
   return "?";
 }
@@ -351,8 +359,13 @@ nlohmann::json sweep_json(const SweepPlan &plan, const std::vector<Slot> &slots,
     j["overrides"] = sets;
     runs.push_back(j);
   }
-  return {{"name", plan.name},     {"file", plan.file}, {"out_dir", plan.out_dir}, {"settings", plan.settings},
-          {"jobs", jobs},          {"updated", now_text()}, {"runs", runs}};
+  return {{"name", plan.name},
+          {"file", plan.file},
+          {"out_dir", plan.out_dir},
+          {"settings", plan.settings},
+          {"jobs", jobs},
+          {"updated", now_text()},
+          {"runs", runs}};
 }
 
 }  // namespace
@@ -372,7 +385,8 @@ SweepPlan load_sweep(const std::string &file, int seeds, const std::string &out_
     const std::string k = kv.first.Scalar();
     if (std::find(kSweepKeys.begin(), kSweepKeys.end(), k) == kSweepKeys.end()) {
       const std::string best = closest_match(k, kSweepKeys);
-      throw ConfigError(where(file, kv.first, k) + ": unknown key" + (best.empty() ? "" : " (did you mean '" + best + "'?)") +
+      throw ConfigError(where(file, kv.first, k) + ": unknown key" +
+                        (best.empty() ? "" : " (did you mean '" + best + "'?)") +
                         "; known: name, out_dir, bases, settings, seeds, set");
     }
   }
@@ -436,8 +450,9 @@ SweepPlan load_sweep(const std::string &file, int seeds, const std::string &out_
     grid.push_back({"default", common});  // no grid: each base config as it is
   } else {
     if (!settings.IsMap() || settings.size() == 0)
-      throw ConfigError(where(file, settings, "settings") +
-                        ": expected a map of named settings, e.g. {A10C10: {agent.id: aacher, agent.ensemble: A10C10}}");
+      throw ConfigError(
+          where(file, settings, "settings") +
+          ": expected a map of named settings, e.g. {A10C10: {agent.id: aacher, agent.ensemble: A10C10}}");
     for (const auto &kv : settings) {
       const std::string name = kv.first.Scalar();
       if (!valid_setting_name(name))
@@ -475,7 +490,8 @@ SweepPlan load_sweep(const std::string &file, int seeds, const std::string &out_
     }
   } else {
     const long long count = seed_value(file, sn);
-    if (count < 1) throw ConfigError(where(file, sn, "seeds") + ": expected a count >= 1, got " + std::to_string(count));
+    if (count < 1)
+      throw ConfigError(where(file, sn, "seeds") + ": expected a count >= 1, got " + std::to_string(count));
     for (long long s = 1; s <= (seeds > 0 ? seeds : count); ++s) seed_list.push_back(s);
   }
   if (seeds < 0) throw ConfigError("--seeds " + std::to_string(seeds) + ": expected a count >= 1");
@@ -540,9 +556,9 @@ int run_sweep(const SweepOptions &o) {
   if (o.dry_run) {
     std::printf("%s\n", intro.c_str());
     for (const Slot &s : slots)
-      std::printf("%-6s %s\n", action_name(s.action),
-                  s.action == RunState::done ? s.run->dir.c_str()
-                                             : shell_line(train_argv(binary, *s.run, s.action)).c_str());
+      std::printf(
+          "%-6s %s\n", action_name(s.action),
+          s.action == RunState::done ? s.run->dir.c_str() : shell_line(train_argv(binary, *s.run, s.action)).c_str());
     return 0;
   }
 
@@ -566,7 +582,7 @@ int run_sweep(const SweepOptions &o) {
   SignalGuard signals;
   int stop_signal = 0;
   Clock::time_point stopped_at;
-  int escalated = 0;  // 1: SIGTERM sent after the grace time, 2: SIGKILL too
+  int escalated = 0;               // 1: SIGTERM sent after the grace time, 2: SIGKILL too
   std::vector<double> finished_s;  // wall times of the runs that finished in this sweep, for the ETA
   size_t next = 0;
   auto count = [&](Status st) {
@@ -670,7 +686,8 @@ int run_sweep(const SweepOptions &o) {
         std::string why = !s.reason.empty() ? s.reason
                           : s.signal        ? "killed by signal " + std::to_string(s.signal)
                                             : "exit code " + std::to_string(s.exit_code);
-        std::string msg = "FAILED " + what + " (" + why + ", " + duration_text(s.wall_s) + "); log: " + log_path(*s.run);
+        std::string msg =
+            "FAILED " + what + " (" + why + ", " + duration_text(s.wall_s) + "); log: " + log_path(*s.run);
         const std::string tail = last_lines(log_path(*s.run), 3);
         size_t start = 0;
         while (start < tail.size()) {  // the log's last lines, indented
@@ -688,8 +705,8 @@ int run_sweep(const SweepOptions &o) {
 
   const size_t failed = count(Status::failed), done = count(Status::done);
   if (stop_signal) {
-    line.say(std::string("stopped by ") + (stop_signal == SIGINT ? "SIGINT" : "SIGTERM") +
-             ": " + std::to_string(done) + " done, " + std::to_string(count(Status::interrupted)) + " interrupted, " +
+    line.say(std::string("stopped by ") + (stop_signal == SIGINT ? "SIGINT" : "SIGTERM") + ": " + std::to_string(done) +
+             " done, " + std::to_string(count(Status::interrupted)) + " interrupted, " +
              std::to_string(count(Status::pending)) + " not started; run the same command again to continue");
     return 128 + stop_signal;
   }

@@ -20,14 +20,15 @@ struct SweepRun {
   std::string base_stem;  // its file stem (or the name the sweep file gives it): the first folder level under OUT
   std::string setting;    // the setting's name: the second level
   long long seed = 0;
-  std::string dir;        // OUT/<base stem>/<setting>/seed_<S>
-  std::vector<SweepOverride> overrides;  // the sweep's common `set:`, then the setting's (seed and run dir not included)
+  std::string dir;  // OUT/<base stem>/<setting>/seed_<S>
+  std::vector<SweepOverride>
+      overrides;  // the sweep's common `set:`, then the setting's (seed and run dir not included)
 };
 
 struct SweepPlan {
-  std::string file;     // the sweep file
+  std::string file;  // the sweep file
   std::string name;
-  std::string out_dir;  // as resolved (relative to the working directory unless absolute)
+  std::string out_dir;                // as resolved (relative to the working directory unless absolute)
   std::vector<std::string> settings;  // names in file order
   std::vector<SweepRun> runs;         // base-major, then setting, then seed
 };

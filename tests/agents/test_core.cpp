@@ -330,10 +330,10 @@ void check_ensemble_gradients(uint32_t D, uint32_t P, bool layernorm) {
   for (float &v : L.target_actor_params()) v += 0.05f * rng.normal();
   const Batch batch = random_batch(env, cfg.batch_size, 21);
   L.compute_gradients(batch);
-  const std::vector<float> gc = L.critic_grad(), ga = L.actor_grad(), gu = L.mean_action_grad();
+  const AlignedFloats gc = L.critic_grad(), ga = L.actor_grad(), gu = L.mean_action_grad();
   const float eps = 1e-3f;
   const double allowed = layernorm ? 0.10 : 0.0;
-  auto check = [&](std::vector<float> &x, const std::vector<float> &g, const char *what, auto &&loss) {
+  auto check = [&](AlignedFloats &x, const AlignedFloats &g, const char *what, auto &&loss) {
     ASSERT_EQ(x.size(), g.size());
     size_t off = 0;
     for (size_t k = 0; k < x.size(); ++k) {
@@ -353,7 +353,7 @@ void check_ensemble_gradients(uint32_t D, uint32_t P, bool layernorm) {
   check(L.critic_params(), gc, "critic param", [&] { return double(L.evaluate(batch).critic); });
   check(L.actor_params(), ga, "actor param", [&] { return double(L.evaluate(batch).actor); });
   // The actor loss wrt the mean action, at the mean action the actors give.
-  std::vector<float> u(size_t(batch.n) * env.action_dim);
+  AlignedFloats u(size_t(batch.n) * env.action_dim);
   L.act(batch.n, batch.o.data(), batch.g.data(), false, u.data(), nullptr);
   check(u, gu, "mean action", [&] { return double(L.actor_loss_at(batch, u.data())); });
   // The critic loss does not depend on the (main) actors.
@@ -446,7 +446,7 @@ TEST(Learner, SameSeedGivesIdenticalParameters) {
     store(L, random_episodes(5, 10, 2, true));
     L.train(5);
     L.update_targets();
-    std::vector<float> all = L.actor_params();
+    AlignedFloats all = L.actor_params();
     all.insert(all.end(), L.critic_params().begin(), L.critic_params().end());
     all.insert(all.end(), L.target_critic_params().begin(), L.target_critic_params().end());
     return all;
@@ -473,7 +473,7 @@ TEST(Learner, CollectiveOfOneWorkerGivesTheSameBits) {
     Learner L("aacher", small_config(3, 2), point_env(10), &reward.table, 5, c);
     store(L, random_episodes(5, 10, 2, true));
     L.train(6);
-    std::vector<float> all = L.actor_params();
+    AlignedFloats all = L.actor_params();
     all.insert(all.end(), L.critic_params().begin(), L.critic_params().end());
     all.insert(all.end(), L.critic_adam().v.begin(), L.critic_adam().v.end());
     return all;
@@ -536,7 +536,7 @@ TEST(Checkpoint, RefusesOtherAgentsShapesAndDamagedFiles) {
   a.save(path, true);
 
   auto expect_refusal = [&](Learner &L, const std::string &file, const std::string &needle) {
-    const std::vector<float> before = L.critic_params();
+    const AlignedFloats before = L.critic_params();
     const uint64_t updates = L.updates();
     try {
       L.load(file);

@@ -3,6 +3,8 @@
 // Every rank runs every test in the same order; a failure on any rank fails the mpirun.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdlib>
 #include <cstring>
 #include <random>
 #include <vector>
@@ -20,9 +22,10 @@ const aacher_collective *g_coll = nullptr;
 const aacher_collective &coll() { return *g_coll; }
 
 // Rank 0's copy of `v` broadcast, compared with this rank's, bit for bit.
-template <class T>
-bool same_on_all_ranks(const std::vector<T> &v) {
-  std::vector<T> root = v;
+template <class V>
+bool same_on_all_ranks(const V &v) {
+  using T = typename V::value_type;
+  V root = v;
   EXPECT_EQ(coll().broadcast(&coll(), root.data(), root.size() * sizeof(T)), AACHER_OK);
   double differs = std::memcmp(root.data(), v.data(), v.size() * sizeof(T)) == 0 ? 0.0 : 1.0;
   EXPECT_EQ(coll().allreduce_sum_f64(&coll(), &differs, 1), AACHER_OK);
@@ -121,14 +124,14 @@ void check_gradient_reduce(bool mean) {
   // Different seeds: the ranks agree only because setup broadcasts rank 0's networks.
   Learner on_ranks("ddpg_her", config(mean), shape(), reward(), 100 + r, g_coll);
   Learner alone("ddpg_her", config(mean), shape(), reward(), 100, nullptr);  // rank 0's seed, no collective
-  ASSERT_EQ(on_ranks.actor_params(), alone.actor_params());
-  ASSERT_EQ(on_ranks.critic_params(), alone.critic_params());
+  ASSERT_TRUE(std::equal(on_ranks.actor_params().begin(), on_ranks.actor_params().end(), alone.actor_params().begin()));
+  ASSERT_TRUE(std::equal(on_ranks.critic_params().begin(), on_ranks.critic_params().end(), alone.critic_params().begin()));
 
   // Each rank's gradient computed separately, on one process.
   alone.compute_gradients(batch_of(0));
-  const std::vector<float> a0 = alone.actor_grad(), c0 = alone.critic_grad();
+  const auto a0 = alone.actor_grad(), c0 = alone.critic_grad();
   alone.compute_gradients(batch_of(1));
-  const std::vector<float> a1 = alone.actor_grad(), c1 = alone.critic_grad();
+  const auto a1 = alone.actor_grad(), c1 = alone.critic_grad();
 
   on_ranks.train_batch(batch_of(r));  // all-reduces, then the Adam step
   const float s = mean ? 0.5f : 1.0f;
@@ -183,7 +186,7 @@ int main(int argc, char **argv) {
     return 1;
   }
   g_coll = aacher_mpi_api_v1.collective();
-  if (g_coll->rank != 0) {  // one report is enough; failures still fail this rank's exit status
+  if (g_coll->rank != 0 && !std::getenv("MPI_TEST_VERBOSE")) {  // one report is enough; a failure still fails the job
     auto &listeners = ::testing::UnitTest::GetInstance()->listeners();
     delete listeners.Release(listeners.default_result_printer());
   }

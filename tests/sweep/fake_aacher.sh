@@ -42,8 +42,9 @@ if [ "$resume" = 1 ]; then
   echo "resume $dir $$ $(now)" >> "$FAKE_LOG"
 else
   mkdir -p "$dir/checkpoints"
-  printf 'seed: %s\nrun_dir: %s\nenv:\n  id: FakeEnv\nagent:\n  id: %s\n  ensemble: %s\ntrain:\n  epochs: %s\nfake:\n  fail: %s\n' \
-    "$seed" "$dir" "$agent" "$ensemble" "$epochs" "$fail" > "$dir/config.yaml"
+  printf 'seed: %s\nrun_dir: %s\nenv:\n  id: FakeEnv\nagent:\n  id: %s\n  ensemble: %s\n' \
+    "$seed" "$dir" "$agent" "$ensemble" > "$dir/config.yaml"
+  printf 'train:\n  epochs: %s\nfake:\n  fail: %s\n' "$epochs" "$fail" >> "$dir/config.yaml"
   echo "epoch,test/success_rate,test/mean_Q,test/reward,time/total_s" > "$dir/progress.csv"
   rm -f "$dir/checkpoints/latest"
   echo "start $dir $$ $(now)" >> "$FAKE_LOG"

@@ -162,8 +162,10 @@ int report_quiet(Report report, const Options &o, std::string *error = nullptr) 
   try {
     rc = report(o);
   } catch (const std::exception &e) {
-    if (error) *error = e.what();
-    else ADD_FAILURE() << "report failed: " << e.what();
+    if (error)
+      *error = e.what();
+    else
+      ADD_FAILURE() << "report failed: " << e.what();
   }
   ::testing::internal::GetCapturedStdout();
   return rc;

@@ -40,8 +40,9 @@ int run_quiet(const std::vector<std::string> &argv, const std::string &log) {
 }  // namespace
 
 TEST(EndToEnd, PointMassSweepInterruptResumeReport) {
-  for (const std::string &f : {std::string(AACHER_BINARY), std::string(AACHER_PLUGINS) + "/pointmass.so",
-                              std::string(AACHER_PLUGINS) + "/aacher.so", std::string(AACHER_PLUGINS) + "/ddpg_her.so"})
+  for (const std::string &f :
+       {std::string(AACHER_BINARY), std::string(AACHER_PLUGINS) + "/pointmass.so",
+        std::string(AACHER_PLUGINS) + "/aacher.so", std::string(AACHER_PLUGINS) + "/ddpg_her.so"})
     if (!fs::exists(f)) GTEST_SKIP() << f << " is not built";
   Scratch s;
   // Small networks, but enough work per epoch that the interrupt lands inside the first run.

@@ -104,13 +104,12 @@ TEST(Report, AggregatesTablesAndPlots) {
       << md;
   const std::string head = "| Setting | AuboReach | Push |\n|---|---|---|\n";
   const auto f = [&](const char *env, const char *setting) { return files.at({env, setting}); };
-  const std::string success =
-      "## Success rate (test/success_rate)\n\n" + head + "| DDPG+HER | " +
-      cell(f("AuboReach", "DDPG+HER"), "test/success_rate", 3, 3) + " (1) | " +
-      cell(f("Push", "DDPG+HER"), "test/success_rate", 3, 3) + " (0.13) |\n| A3C1 | " +
-      cell(f("AuboReach", "A3C1"), "test/success_rate", 3, 3) + " | \u2013 |\n| A10C10 | " +
-      cell(f("AuboReach", "A10C10"), "test/success_rate", 2, 3) + " @2 (1) | " +
-      cell(f("Push", "A10C10"), "test/success_rate", 3, 3) + " (0.652) |\n";
+  const std::string success = "## Success rate (test/success_rate)\n\n" + head + "| DDPG+HER | " +
+                              cell(f("AuboReach", "DDPG+HER"), "test/success_rate", 3, 3) + " (1) | " +
+                              cell(f("Push", "DDPG+HER"), "test/success_rate", 3, 3) + " (0.13) |\n| A3C1 | " +
+                              cell(f("AuboReach", "A3C1"), "test/success_rate", 3, 3) + " | \u2013 |\n| A10C10 | " +
+                              cell(f("AuboReach", "A10C10"), "test/success_rate", 2, 3) + " @2 (1) | " +
+                              cell(f("Push", "A10C10"), "test/success_rate", 3, 3) + " (0.652) |\n";
   EXPECT_NE(md.find(success), std::string::npos) << "expected:\n" << success << "\nin:\n" << md;
   const std::string reward = "| DDPG+HER | " + cell(f("AuboReach", "DDPG+HER"), "test/reward", 3, 2) + " (-69.3) | " +
                              cell(f("Push", "DDPG+HER"), "test/reward", 3, 2) + " (-89.6) |\n";
@@ -190,4 +189,5 @@ TEST(Report, SingleRunFolder) {
   const std::string md = read(dir + "/summary.md");
   EXPECT_NE(md.find("| Setting | Slide |\n|---|---|\n| A20C20 | 0.500 (0.013) |"), std::string::npos) << md;
   EXPECT_NE(md.find("| A20C20 | \u2013 (-13.06) |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| A20C20 | 1 seed, ? |"), std::string::npos) << md;  // no time/total_s column
 }

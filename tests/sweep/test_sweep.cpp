@@ -193,7 +193,8 @@ TEST(RunState, FromTheRunFolder) {
 TEST(Sweep, JobsLimitHonoured) {
   Scratch s;
   FakeEnv env(s);
-  const std::string file = sweep_file(s, "  alpha: {agent.id: aacher, agent.ensemble: A2C2}\n  beta: {agent.id: ddpg_her}\n", "3");
+  const std::string file =
+      sweep_file(s, "  alpha: {agent.id: aacher, agent.ensemble: A2C2}\n  beta: {agent.id: ddpg_her}\n", "3");
   ASSERT_EQ(run_sweep(options(file, 2)), 0);
   const auto log = fake_log(s / "fake.log");
   EXPECT_EQ(log.size(), 12u);  // 6 starts, 6 ends
@@ -293,7 +294,9 @@ TEST(Sweep, InterruptThenRestartSkipsFinishedAndResumesTheRest) {
   ASSERT_EQ(run_sweep(options(file, 2)), 0);
   log = fake_log(s / "fake.log");
   std::vector<std::string> again;
-  for (size_t k = before; k < log.size(); ++k) again.push_back(log[k].what + " " + fs::path(log[k].dir).parent_path().filename().string() + "/" + fs::path(log[k].dir).filename().string());
+  for (size_t k = before; k < log.size(); ++k)
+    again.push_back(log[k].what + " " + fs::path(log[k].dir).parent_path().filename().string() + "/" +
+                    fs::path(log[k].dir).filename().string());
   std::sort(again.begin(), again.end());
   EXPECT_EQ(again, (std::vector<std::string>{"end A/seed_2", "end B/seed_2", "resume A/seed_2", "resume B/seed_2"}));
   for (const char *run : {"A/seed_1", "A/seed_2", "B/seed_1", "B/seed_2"}) {
