@@ -2,10 +2,13 @@
 // file of the project that includes mpi.h; the host reaches it through dlopen.
 #include <mpi.h>
 
+#include <algorithm>
+#include <chrono>
 #include <climits>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <thread>
 
 #include "aacher_mpi.h"
 
@@ -16,6 +19,26 @@ bool g_ready = false;
 
 // MPI counts are int: larger buffers go in chunks of this many elements.
 constexpr uint64_t kChunk = uint64_t(1) << 28;
+
+// How a rank waits for the others (AACHER_MPI_WAIT): "spin" is MPI's own blocking call, which busy-polls; the
+// default "backoff" polls a non-blocking call, first spinning for ~50 us, then sleeping 20 us..0.5 ms between
+// polls, so a rank that waits for a slower one (a long env step, a descheduled process on a loaded or
+// oversubscribed machine) leaves its core to the work.
+bool g_spin = false;
+
+int wait_for(MPI_Request &request) {
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
+  auto pause = std::chrono::microseconds(20);
+  for (;;) {
+    int done = 0;
+    const int rc = MPI_Test(&request, &done, MPI_STATUS_IGNORE);
+    if (rc != MPI_SUCCESS || done) return rc;
+    if (Clock::now() - t0 < std::chrono::microseconds(50)) continue;
+    std::this_thread::sleep_for(pause);
+    pause = std::min(pause * 2, std::chrono::microseconds(500));
+  }
+}
 
 aacher_status report(int rc, const char *call) {
   if (rc == MPI_SUCCESS) return AACHER_OK;
@@ -34,7 +57,15 @@ aacher_status allreduce_sum(const aacher_collective *self, T *data, uint64_t n, 
   if (!data) return AACHER_INVALID_ARGUMENT;
   for (uint64_t at = 0; at < n; at += kChunk) {
     const int count = int(n - at < kChunk ? n - at : kChunk);
-    const aacher_status st = report(MPI_Allreduce(MPI_IN_PLACE, data + at, count, type, MPI_SUM, MPI_COMM_WORLD), call);
+    int rc = MPI_SUCCESS;
+    if (g_spin) {
+      rc = MPI_Allreduce(MPI_IN_PLACE, data + at, count, type, MPI_SUM, MPI_COMM_WORLD);
+    } else {
+      MPI_Request request;
+      rc = MPI_Iallreduce(MPI_IN_PLACE, data + at, count, type, MPI_SUM, MPI_COMM_WORLD, &request);
+      if (rc == MPI_SUCCESS) rc = wait_for(request);
+    }
+    const aacher_status st = report(rc, call);
     if (st != AACHER_OK) return st;
   }
   return AACHER_OK;
@@ -55,7 +86,15 @@ aacher_status broadcast(const aacher_collective *self, void *data, uint64_t n) {
   auto *bytes = static_cast<unsigned char *>(data);
   for (uint64_t at = 0; at < n; at += kChunk) {
     const int count = int(n - at < kChunk ? n - at : kChunk);
-    const aacher_status st = report(MPI_Bcast(bytes + at, count, MPI_BYTE, 0, MPI_COMM_WORLD), "MPI_Bcast");
+    int rc = MPI_SUCCESS;
+    if (g_spin) {
+      rc = MPI_Bcast(bytes + at, count, MPI_BYTE, 0, MPI_COMM_WORLD);
+    } else {
+      MPI_Request request;
+      rc = MPI_Ibcast(bytes + at, count, MPI_BYTE, 0, MPI_COMM_WORLD, &request);
+      if (rc == MPI_SUCCESS) rc = wait_for(request);
+    }
+    const aacher_status st = report(rc, "MPI_Bcast");
     if (st != AACHER_OK) return st;
   }
   return AACHER_OK;
@@ -70,6 +109,12 @@ int32_t init(char *error, size_t error_len) {
     return 0;
   };
   if (g_ready) return 1;
+  const char *wait = std::getenv("AACHER_MPI_WAIT");
+  if (wait && *wait && std::strcmp(wait, "spin") != 0 && std::strcmp(wait, "backoff") != 0) {
+    if (error && error_len) std::snprintf(error, error_len, "AACHER_MPI_WAIT is '%s': use spin or backoff", wait);
+    return 0;
+  }
+  g_spin = wait && std::strcmp(wait, "spin") == 0;
   int already = 0;
   MPI_Initialized(&already);
   int provided = 0;

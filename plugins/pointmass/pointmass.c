@@ -27,7 +27,7 @@ static const aacher_param pm_params[] = {
      "number of spatial dimensions"},
     {"max_episode_steps", AACHER_PARAM_INT, {AACHER_PARAM_INT, 0, 25, 0, NULL, NULL, 0}, 1, 1, 1, 10000, NULL, 0,
      "steps per episode (time limit)"},
-    {"step_size", AACHER_PARAM_FLOAT, {AACHER_PARAM_FLOAT, 0, 0, 0.1, NULL, NULL, 0}, 1, 1, 1e-4, 1.0, NULL, 0,
+    {"step_size", AACHER_PARAM_FLOAT, {AACHER_PARAM_FLOAT, 0, 0, 0.2, NULL, NULL, 0}, 1, 1, 1e-4, 1.0, NULL, 0,
      "largest displacement per step and axis, in box units"},
     {"distance_threshold", AACHER_PARAM_FLOAT, {AACHER_PARAM_FLOAT, 0, 0, 0.05, NULL, NULL, 0}, 1, 1, 1e-4, 1.0,
      NULL, 0, "success radius, in box units"},

@@ -64,7 +64,7 @@ float distance(const std::vector<float> &a, const std::vector<float> &b) {
 }
 
 // Success rate over `episodes` of a policy: greedy (straight to the goal) or uniform random.
-double success_rate(aacher_env *env, bool greedy, int episodes) {
+double success_rate(aacher_env *env, float step_size, bool greedy, int episodes) {
   const uint32_t dim = static_cast<uint32_t>(env->spec(env)->action.shape[0]);
   Buffers b(dim);
   std::mt19937 rng(7);
@@ -75,7 +75,7 @@ double success_rate(aacher_env *env, bool greedy, int episodes) {
     aacher_step_result r{};
     std::vector<float> a(dim);
     do {
-      for (uint32_t k = 0; k < dim; ++k) a[k] = greedy ? std::clamp((b.g[k] - b.ag[k]) / 0.1f, -1.f, 1.f) : u(rng);
+      for (uint32_t k = 0; k < dim; ++k) a[k] = greedy ? std::clamp((b.g[k] - b.ag[k]) / step_size, -1.f, 1.f) : u(rng);
       EXPECT_EQ(env->step(env, a.data(), b.ptrs, &r), AACHER_OK);
     } while (!r.truncated);
     successes += r.success;
@@ -144,8 +144,9 @@ TEST_F(PointMass, SeededResetIsReproducibleAndRewardMatchesComputeReward) {
 TEST_F(PointMass, GreedyPolicySolvesItAndRandomDoesNot) {
   Settings s(desc);
   aacher_env *env = create(s);
-  EXPECT_EQ(success_rate(env, true, 50), 1.0);
-  EXPECT_LT(success_rate(env, false, 200), 0.1);
+  const float step = static_cast<float>(s["step_size"].f);
+  EXPECT_EQ(success_rate(env, step, true, 50), 1.0);
+  EXPECT_LT(success_rate(env, step, false, 200), 0.05);
   env->destroy(env);
 }
 
