@@ -13,7 +13,12 @@
 //   <agent metrics>     whatever the agent's metrics() reports after the epoch's tests, in its order
 //   time/epoch_s, time/total_s (wall clock; total carries over a resume), train/updates_per_s (batches per
 //   second inside train()), env/steps_per_s (env steps per second of rollout time, act() included)
-// The header is fixed by the first row. Under MPI the test/train values are means over the workers.
+// The header is fixed by the first row. Under MPI the test/train values are means over the workers, the timing
+// columns rank 0's (per worker).
+//
+// Under MPI (docs/mpi.md): only rank 0 writes progress.csv, the log and the checkpoint; every other rank saves
+// its own agent file beside rank 0's (its RNG streams and replay are its own) and restores it on resume; a sync
+// check (train.sync_check_every) stops all ranks when their agents stop computing the same actions and Q values.
 //
 // Reproducibility: every env episode is reset with a seed derived from (seed, rank, use, epoch, cycle,
 // instance) and the agent's random streams live in its checkpoint, so a run resumed from epoch E's checkpoint

@@ -5,7 +5,8 @@ set(work ${CMAKE_CURRENT_BINARY_DIR})
 
 # Kill a real training run (SIGKILL) mid-epoch, resume it, and compare with an uninterrupted run.
 add_test(NAME learning.resume_after_sigkill_matches_uninterrupted
-  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/resume_check.sh ${bin} ${PROJECT_SOURCE_DIR}/configs/pointmass.yaml ${work}/resume)
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/resume_check.sh ${bin} ${PROJECT_SOURCE_DIR}/configs/pointmass.yaml ${work}/resume
+          --set agent.id=aacher --set agent.ensemble=A3C3)
 
 # DDPG+HER on FetchReach within 5 paper-schedule epochs (15 cycles x 2 episodes x 20 batches). polyak 0.95 is
 # the authors' code's target rate per cycle; with the paper's 0.01 (polyak 0.99) Reach needs more epochs.
