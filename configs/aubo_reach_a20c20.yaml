@@ -4,7 +4,7 @@
 seed: 1
 run_dir: runs/aubo_reach_a20c20
 env:
-  id: AuboReach
+  id: AuboReachFixed   # the paper trained on the fixed goal [-0.503, 0.605, -1.676, 1.391] (section IV-C)
   max_u: 1.7
   reward_type: dense
 agent:

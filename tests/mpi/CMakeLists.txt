@@ -9,6 +9,13 @@ find_package(MPI COMPONENTS CXX QUIET)
 # OpenMPI in a container: run as root, no network (shared memory only), more ranks than cores.
 set(AACHER_MPI_LAUNCH_ARGS --oversubscribe --mca btl self,vader --mca btl_vader_single_copy_mechanism none)
 set(AACHER_MPI_ROOT_ENV OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1)
+# OpenMPI's own allocations outlive MPI_Finalize (in components it has unloaded, so no suppression can name
+# them): LeakSanitizer is off for these tests; ASan and UBSan still check everything else.
+set(_no_leaks "")
+if(AACHER_SANITIZE)
+  set(_no_leaks ASAN_OPTIONS=detect_leaks=0)
+  list(APPEND AACHER_MPI_ROOT_ENV ${_no_leaks})
+endif()
 set(_mpirun "")
 if(MPIEXEC_EXECUTABLE)
   set(_mpirun ${MPIEXEC_EXECUTABLE})
@@ -49,4 +56,5 @@ target_compile_definitions(test_mpi_train PRIVATE
   AACHER_BIN="${CMAKE_BINARY_DIR}/bin/aacher"
   MPI_TEST_PLUGIN="$<TARGET_FILE:mpi_test_plugins>"
   MPI_TEST_WORK_DIR="${CMAKE_CURRENT_BINARY_DIR}/work")
-gtest_discover_tests(test_mpi_train TEST_PREFIX "mpi." DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120 LABELS "slow")
+gtest_discover_tests(test_mpi_train TEST_PREFIX "mpi." DISCOVERY_TIMEOUT 30
+                     PROPERTIES TIMEOUT 120 ENVIRONMENT "${_no_leaks}")  # the test sets the root variables

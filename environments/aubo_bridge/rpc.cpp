@@ -1,0 +1,137 @@
+#include "rpc.hpp"
+
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <netdb.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cstring>
+
+namespace aacher::bridge {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+int ms_left(Clock::time_point deadline) {
+  const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()).count();
+  return left < 0 ? 0 : static_cast<int>(left);
+}
+
+Clock::time_point after(double s) {
+  return Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
+}
+
+}  // namespace
+
+RpcClient::~RpcClient() { close(); }
+
+void RpcClient::close() {
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
+  buf_.clear();
+}
+
+void RpcClient::fail(const std::string &what) {
+  close();
+  throw RpcError(peer_ + ": " + what);
+}
+
+void RpcClient::connect(const std::string &host, int port, double timeout_s) {
+  close();
+  peer_ = host + ":" + std::to_string(port);
+  addrinfo hints{}, *res = nullptr;
+  hints.ai_family = AF_INET;
+  hints.ai_socktype = SOCK_STREAM;
+  hints.ai_flags = AI_NUMERICHOST;  // no DNS lookup: it has no deadline
+  if (getaddrinfo(host.c_str(), std::to_string(port).c_str(), &hints, &res) != 0 || !res)
+    throw RpcError("host '" + host + "' is not a numeric IPv4 address");
+  const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+  if (fd < 0) {
+    freeaddrinfo(res);
+    throw RpcError(std::string("socket: ") + std::strerror(errno));
+  }
+  const int rc = ::connect(fd, res->ai_addr, res->ai_addrlen);
+  freeaddrinfo(res);
+  if (rc != 0 && errno != EINPROGRESS) {
+    const int e = errno;
+    ::close(fd);
+    throw RpcError("cannot connect to " + peer_ + ": " + std::strerror(e));
+  }
+  if (rc != 0) {
+    pollfd p{fd, POLLOUT, 0};
+    const int n = ::poll(&p, 1, static_cast<int>(timeout_s * 1000));
+    int err = 0;
+    socklen_t len = sizeof err;
+    if (n <= 0) {
+      ::close(fd);
+      throw RpcError("cannot connect to " + peer_ + ": no answer within " + std::to_string(timeout_s) + " s");
+    }
+    getsockopt(fd, SOL_SOCKET, SO_ERROR, &err, &len);
+    if (err != 0) {
+      ::close(fd);
+      throw RpcError("cannot connect to " + peer_ + ": " + std::strerror(err));
+    }
+  }
+  const int one = 1;
+  setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);  // small requests, latency matters
+  fd_ = fd;
+}
+
+nlohmann::json RpcClient::call(const std::string &method, const nlohmann::json &params, double timeout_s) {
+  if (fd_ < 0) throw RpcError(peer_ + ": not connected");
+  const auto deadline = after(timeout_s);
+  const int64_t id = next_id_++;
+  const nlohmann::json req = {{"jsonrpc", "2.0"}, {"id", id}, {"method", method}, {"params", params}};
+  const std::string out = req.dump() + "\n";
+  for (size_t sent = 0; sent < out.size();) {
+    pollfd p{fd_, POLLOUT, 0};
+    if (::poll(&p, 1, ms_left(deadline)) <= 0) fail(method + ": could not send within " + std::to_string(timeout_s) + " s");
+    const ssize_t n = ::send(fd_, out.data() + sent, out.size() - sent, MSG_NOSIGNAL);
+    if (n < 0 && (errno == EAGAIN || errno == EINTR)) continue;
+    if (n <= 0) fail(method + ": send failed: " + std::strerror(errno));
+    sent += static_cast<size_t>(n);
+  }
+  std::string line;
+  for (;;) {
+    const size_t nl = buf_.find('\n');
+    if (nl != std::string::npos) {
+      line = buf_.substr(0, nl);
+      buf_.erase(0, nl + 1);
+      break;
+    }
+    if (buf_.size() > kMaxLine) fail(method + ": answer line longer than " + std::to_string(kMaxLine) + " bytes");
+    pollfd p{fd_, POLLIN, 0};
+    const int ready = ::poll(&p, 1, ms_left(deadline));
+    if (ready == 0) fail(method + ": no answer within " + std::to_string(timeout_s) + " s");
+    if (ready < 0 && errno == EINTR) continue;
+    char chunk[65536];
+    const ssize_t n = ::recv(fd_, chunk, sizeof chunk, 0);
+    if (n < 0 && (errno == EAGAIN || errno == EINTR)) continue;
+    if (n == 0) fail(method + ": connection closed by the controller");
+    if (n < 0) fail(method + ": receive failed: " + std::strerror(errno));
+    buf_.append(chunk, static_cast<size_t>(n));
+  }
+  if (line.size() > kMaxLine) fail(method + ": answer line longer than " + std::to_string(kMaxLine) + " bytes");
+  const nlohmann::json ans = nlohmann::json::parse(line, nullptr, false);
+  if (ans.is_discarded() || !ans.is_object()) fail(method + ": the answer is not a JSON object");
+  const auto idit = ans.find("id");
+  if (idit == ans.end() || !idit->is_number_integer() || idit->get<int64_t>() != id)
+    fail(method + ": the answer has id " + (idit == ans.end() ? std::string("(none)") : idit->dump()) +
+         ", expected " + std::to_string(id));
+  if (const auto e = ans.find("error"); e != ans.end()) {
+    std::string msg = e->dump();
+    if (e->is_object() && e->contains("message") && (*e)["message"].is_string()) msg = (*e)["message"];
+    throw RemoteError(peer_ + ": " + method + " refused: " + msg);
+  }
+  const auto r = ans.find("result");
+  if (r == ans.end()) fail(method + ": the answer has neither result nor error");
+  return *r;
+}
+
+}  // namespace aacher::bridge

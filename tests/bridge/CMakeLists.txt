@@ -1,0 +1,24 @@
+# The AUBO hardware bridge against its controller emulator (owner: bridge helper). Names: bridge.*
+if(TARGET aubo_bridge AND TARGET aubo_emulator)
+  find_package(nlohmann_json 3 REQUIRED)
+  add_executable(test_bridge test_bridge.cpp ${PROJECT_SOURCE_DIR}/environments/aubo_bridge/rpc.cpp)
+  target_include_directories(test_bridge PRIVATE ${PROJECT_SOURCE_DIR}/environments/aubo_bridge)
+  target_link_libraries(test_bridge PRIVATE aacher_sdk nlohmann_json::nlohmann_json GTest::gtest_main
+                                            Threads::Threads ${CMAKE_DL_LIBS})
+  target_compile_definitions(test_bridge PRIVATE BRIDGE_PLUGIN="$<TARGET_FILE:aubo_bridge>"
+                                                 AUBO_EMULATOR="$<TARGET_FILE:aubo_emulator>")
+  add_dependencies(test_bridge aubo_bridge aubo_emulator)
+  gtest_discover_tests(test_bridge TEST_PREFIX "bridge." DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)
+
+  if(TARGET aacher)
+    add_test(NAME bridge.check_plugin
+             COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_plugin.sh $<TARGET_FILE:aubo_emulator>
+                     $<TARGET_FILE:aacher> $<TARGET_FILE:aubo_bridge>)
+    set_tests_properties(bridge.check_plugin PROPERTIES TIMEOUT 120)
+    # needs the aacher agent plugin; the host finds it in <build>/plugins like the bridge
+    add_test(NAME bridge.train_and_eval_on_emulator
+             COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/eval_on_bridge.sh $<TARGET_FILE:aubo_emulator>
+                     $<TARGET_FILE:aacher> ${PROJECT_SOURCE_DIR}/configs/aubo_bridge_eval.yaml)
+    set_tests_properties(bridge.train_and_eval_on_emulator PROPERTIES TIMEOUT 120)
+  endif()
+endif()

@@ -1,0 +1,429 @@
+// The bridge plugin (through the C ABI, loaded with dlopen) against aubo_emulator, started and stopped by each
+// test on a free loopback port. Faults are injected through the emulator's control request; the emulator's log
+// of every motion target it received is read back to check the limits.
+#include <dlfcn.h>
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <aacher/env.h>
+#include <aacher/plugin.h>
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "rpc.hpp"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+// The emulator as a child process; its port is read from the first line it prints.
+struct Emulator {
+  pid_t pid = -1;
+  int port = 0;
+  std::string log;
+  explicit Emulator(const std::vector<std::string> &extra = {}) {
+    static int counter = 0;
+    log = "/tmp/aacher_bridge_test_" + std::to_string(getpid()) + "_" + std::to_string(counter++) + ".log";
+    int out[2];
+    if (pipe(out) != 0) return;
+    std::vector<std::string> args = {AUBO_EMULATOR, "--port", "0", "--log", log};
+    args.insert(args.end(), extra.begin(), extra.end());
+    pid = fork();
+    if (pid == 0) {
+      dup2(out[1], 1);
+      close(out[0]);
+      close(out[1]);
+      std::vector<char *> argv;
+      for (auto &a : args) argv.push_back(a.data());
+      argv.push_back(nullptr);
+      execv(argv[0], argv.data());
+      _exit(127);
+    }
+    close(out[1]);
+    std::string line;
+    const auto start = Clock::now();
+    while (seconds_since(start) < 10 && line.find('\n') == std::string::npos) {
+      pollfd p{out[0], POLLIN, 0};
+      if (poll(&p, 1, 100) <= 0) continue;
+      char c[256];
+      const ssize_t n = read(out[0], c, sizeof c);
+      if (n <= 0) break;
+      line.append(c, static_cast<size_t>(n));
+    }
+    close(out[0]);
+    const std::string prefix = "listening on 127.0.0.1:";
+    if (line.rfind(prefix, 0) == 0) port = std::atoi(line.c_str() + prefix.size());
+  }
+  ~Emulator() {
+    if (pid > 0) {
+      kill(pid, SIGTERM);
+      waitpid(pid, nullptr, 0);
+    }
+    std::remove(log.c_str());
+  }
+  void inject(const std::string &fault, int value = 1, int count = -1) {
+    aacher::bridge::RpcClient c;
+    c.connect("127.0.0.1", port, 2);
+    c.call("emulator.injectFault", {{"fault", fault}, {"value", value}, {"count", count}}, 2);
+  }
+  // Every motion target the emulator received: kind ("servo"/"move"), 6 joints, its answer code.
+  struct Target {
+    std::string kind;
+    std::array<double, 6> q;
+    int code;
+  };
+  std::vector<Target> targets() const {
+    std::vector<Target> t;
+    std::ifstream in(log);
+    std::string line;
+    while (std::getline(in, line)) {
+      std::istringstream s(line);
+      Target x;
+      s >> x.kind;
+      for (double &v : x.q) s >> v;
+      s >> x.code;
+      if (s) t.push_back(x);
+    }
+    return t;
+  }
+};
+
+struct Plugin {
+  void *handle = nullptr;
+  const aacher_entry *entry = nullptr;
+  const aacher_factory *factory = nullptr;
+  Plugin() {
+    handle = dlopen(BRIDGE_PLUGIN, RTLD_NOW | RTLD_LOCAL);
+    if (!handle) return;
+    entry = static_cast<const aacher_entry *>(dlsym(handle, AACHER_ENTRY_SYMBOL));
+    if (!entry || !entry->init(nullptr)) return;
+    factory = entry->get_factory(AACHER_FACTORY_ID);
+  }
+};
+
+Plugin &plugin() {
+  static Plugin p;
+  return p;
+}
+
+// Settings as a host resolves them: every schema key, defaults unless overridden.
+struct Overrides {
+  std::map<std::string, int64_t> i;
+  std::map<std::string, double> f;
+  std::map<std::string, bool> b;
+  std::map<std::string, std::vector<double>> l;
+};
+
+struct Env {
+  aacher_env *env = nullptr;
+  std::string error;
+  std::vector<float> obs = std::vector<float>(8), ag = std::vector<float>(4), dg = std::vector<float>(4);
+  float *bufs[3] = {obs.data(), ag.data(), dg.data()};
+  aacher_step_result r{};
+  std::string info;
+
+  Env(const std::string &id, int port, Overrides o = {}) {
+    const aacher_factory *f = plugin().factory;
+    const aacher_descriptor *d = nullptr;
+    for (uint32_t k = 0; f && k < f->count(f); ++k)
+      if (id == f->get_descriptor(f, k)->id) d = f->get_descriptor(f, k);
+    if (!d) {
+      error = "no descriptor " + id;
+      return;
+    }
+    o.i["port"] = port;
+    std::vector<aacher_setting> items;
+    for (uint32_t k = 0; k < d->param_count; ++k) {
+      aacher_setting it{d->params[k].key, d->params[k].default_value};
+      const std::string key = it.key;
+      if (o.i.count(key)) it.value.i = o.i[key];
+      if (o.f.count(key)) it.value.f = o.f[key];
+      if (o.b.count(key)) it.value.b = o.b[key];
+      if (o.l.count(key)) {
+        it.value.list = o.l[key].data();
+        it.value.list_len = static_cast<uint32_t>(o.l[key].size());
+      }
+      items.push_back(it);
+    }
+    aacher_settings settings{static_cast<uint32_t>(items.size()), items.data()};
+    char err[512] = "";
+    env = static_cast<aacher_env *>(f->create(f, nullptr, id.c_str(), &settings, err, sizeof err));
+    error = err;
+  }
+  ~Env() {
+    if (env) env->destroy(env);
+  }
+  aacher_status reset(uint64_t seed = 1) {
+    const aacher_status s = env->reset(env, seed, bufs);
+    error = s == AACHER_OK ? "" : env->last_error(env);
+    return s;
+  }
+  aacher_status step(std::array<float, 4> a) {
+    const aacher_status s = env->step(env, a.data(), bufs, &r);
+    error = s == AACHER_OK ? "" : env->last_error(env);
+    info = r.info ? r.info : "";
+    return s;
+  }
+  double distance() const {
+    double s = 0;
+    for (int j = 0; j < 4; ++j) s += (ag[j] - dg[j]) * (ag[j] - dg[j]);
+    return std::sqrt(s);
+  }
+};
+
+// Every target the emulator got is inside [lo, hi] on the driven joints and 0 on the held wrist joints.
+void expect_targets_inside(const Emulator &emu, double lo = -1.7, double hi = 1.7) {
+  for (const auto &t : emu.targets()) {
+    for (int k = 0; k < 4; ++k) {
+      EXPECT_GE(t.q[k], lo - 1e-12) << t.kind << " joint " << k;
+      EXPECT_LE(t.q[k], hi + 1e-12) << t.kind << " joint " << k;
+    }
+    EXPECT_EQ(t.q[4], 0.0);
+    EXPECT_EQ(t.q[5], 0.0);
+  }
+}
+
+TEST(Bridge, ReachesTheFixedGoalWithAProportionalPolicy) {
+  Emulator emu;
+  ASSERT_GT(emu.port, 0);
+  Env e("AuboBridgeReachFixed", emu.port);
+  ASSERT_TRUE(e.env) << e.error;
+  ASSERT_EQ(e.reset(), AACHER_OK) << e.error;
+  EXPECT_FLOAT_EQ(e.dg[0], -0.503f);
+  const double d0 = e.distance();
+  int steps = 0;
+  do {
+    std::array<float, 4> a{};
+    for (int j = 0; j < 4; ++j) a[j] = std::clamp(-0.5f * e.obs[4 + j] / 0.05f, -1.7f, 1.7f);
+    ASSERT_EQ(e.step(a), AACHER_OK) << e.error;
+    ++steps;
+  } while (!e.r.truncated);
+  EXPECT_EQ(steps, 50) << e.info;
+  EXPECT_TRUE(e.info.empty()) << e.info;
+  EXPECT_GT(d0, 1.0);
+  EXPECT_LT(e.distance(), 0.1);
+  EXPECT_EQ(e.r.success, 1);
+  EXPECT_FLOAT_EQ(e.r.reward, -static_cast<float>(e.distance()));
+  EXPECT_GE(emu.targets().size(), 50u);
+  expect_targets_inside(emu);
+}
+
+struct FaultCase {
+  const char *name, *fault;
+  int value, count;
+  const char *reason;  // expected in info's reason
+  bool blocks_reset;   // the fault persists: reset must refuse until it is cleared
+};
+
+void PrintTo(const FaultCase &c, std::ostream *os) { *os << c.name; }
+
+class BridgeFault : public ::testing::TestWithParam<FaultCase> {};
+
+TEST_P(BridgeFault, StopsReportsTheReasonAndRecoversAtTheNextReset) {
+  const FaultCase &c = GetParam();
+  Emulator emu;
+  ASSERT_GT(emu.port, 0);
+  Env e("AuboBridgeReach", emu.port, {{}, {{"request_timeout_s", 0.2}}, {}, {}});
+  ASSERT_TRUE(e.env) << e.error;
+  ASSERT_EQ(e.reset(3), AACHER_OK) << e.error;
+  const std::array<float, 4> a = {0.5f, -0.5f, 0.5f, -0.5f};
+  for (int t = 0; t < 3; ++t) {
+    ASSERT_EQ(e.step(a), AACHER_OK) << e.error;
+    ASSERT_FALSE(e.r.truncated) << e.info;
+  }
+  emu.inject(c.fault, c.value, c.count);
+  const auto t0 = Clock::now();
+  ASSERT_EQ(e.step(a), AACHER_OK) << e.error;
+  const double took = seconds_since(t0);
+  EXPECT_TRUE(e.r.truncated);
+  EXPECT_NE(e.info.find("\"reason\""), std::string::npos) << e.info;
+  EXPECT_NE(e.info.find(c.reason), std::string::npos) << e.info;
+  // One deadline for the failing request, one for the best-effort stop, one control period: never a hang.
+  EXPECT_LT(took, 0.2 + 0.5 + 0.05 + 0.3) << e.info;
+  EXPECT_NE(e.step(a), AACHER_OK);  // the episode is over
+  if (c.blocks_reset) {
+    const auto t1 = Clock::now();
+    EXPECT_NE(e.reset(4), AACHER_OK);
+    EXPECT_NE(e.error.find(c.reason), std::string::npos) << e.error;
+    EXPECT_LT(seconds_since(t1), 2.0);
+  }
+  emu.inject("clear");
+  ASSERT_EQ(e.reset(5), AACHER_OK) << e.error;
+  for (int t = 0; t < 3; ++t) {
+    ASSERT_EQ(e.step(a), AACHER_OK) << e.error;
+    EXPECT_FALSE(e.r.truncated) << e.info;
+  }
+  expect_targets_inside(emu);
+}
+
+const FaultCase kFaults[] = {
+    {"drop_connection", "drop_connection", 1, 1, "connection closed", false},
+    {"stop_answering", "stop_answering", 1, 1, "no answer within", false},
+    {"delay", "delay_ms", 500, 1, "no answer within", false},
+    {"protective_stop", "protective_stop", 1, 1, "ProtectiveStop", true},
+    {"estop", "estop", 1, 1, "SystemEmergencyStop", true},
+    {"controller_fault", "fault_mode", 1, 1, "Fault", true},
+    {"servo_over_limit", "servo_error", -5, -1, "position or speed over limit", false},
+    {"servo_not_in_servo_mode", "servo_error", -13, -1, "not in servo mode", false},
+    {"servo_not_running", "servo_error", -1, -1, "robot not running", false},
+    {"servo_queue_full_persists", "servo_error", 2, -1, "queue full", false},
+    {"servo_busy_persists", "servo_error", 3, -1, "busy", false},
+    {"garbage", "garbage", 1, 1, "not a JSON object", false},
+    {"huge_line", "huge_line", 1, 1, "longer than", false},
+    {"wrong_id", "wrong_id", 1, 1, "expected", false},
+    {"wrong_type", "wrong_type", 1, 1, "expected", false},
+};
+INSTANTIATE_TEST_SUITE_P(Faults, BridgeFault, ::testing::ValuesIn(kFaults),
+                         [](const auto &info) { return std::string(info.param.name); });
+
+TEST(Bridge, QueueFullOnceIsRetriedWithinTheDeadline) {
+  Emulator emu;
+  Env e("AuboBridgeReach", emu.port);
+  ASSERT_TRUE(e.env) << e.error;
+  ASSERT_EQ(e.reset(), AACHER_OK) << e.error;
+  emu.inject("servo_error", 2, 1);
+  ASSERT_EQ(e.step({1, 0, 0, 0}), AACHER_OK) << e.error;
+  EXPECT_FALSE(e.r.truncated) << e.info;
+  const auto t = emu.targets();
+  ASSERT_GE(t.size(), 2u);
+  EXPECT_EQ(t[t.size() - 2].code, 2);
+  EXPECT_EQ(t.back().code, 0);
+  EXPECT_EQ(t[t.size() - 2].q, t.back().q);
+}
+
+TEST(Bridge, AStepFasterThanTheVelocityLimitIsRefusedBeforeSending) {
+  Emulator emu;
+  Env e("AuboBridgeReach", emu.port, {{}, {{"speed_fraction", 0.3}}, {}, {}});
+  ASSERT_TRUE(e.env) << e.error;
+  ASSERT_EQ(e.reset(), AACHER_OK) << e.error;
+  const size_t before = emu.targets().size();
+  ASSERT_EQ(e.step({0.2f, 0, 0, 0}), AACHER_OK) << e.error;  // 0.2 rad/s: allowed
+  EXPECT_FALSE(e.r.truncated) << e.info;
+  ASSERT_EQ(e.step({1.7f, 0, 0, 0}), AACHER_OK) << e.error;  // 1.7 rad/s > 0.3 * 2.5964
+  EXPECT_TRUE(e.r.truncated);
+  EXPECT_NE(e.info.find("velocity limit: joint 1"), std::string::npos) << e.info;
+  EXPECT_EQ(emu.targets().size(), before + 1);  // only the allowed step reached the controller
+}
+
+TEST(Bridge, TargetsAreClippedToTheConfiguredLimits) {
+  Emulator emu;
+  const std::vector<double> upper = {0.3, 1.7, 1.7, 1.7};
+  Env e("AuboBridgeReach", emu.port, {{}, {}, {}, {{"upper", upper}}});
+  ASSERT_TRUE(e.env) << e.error;
+  ASSERT_EQ(e.reset(), AACHER_OK) << e.error;
+  for (int t = 0; t < 12; ++t) {
+    ASSERT_EQ(e.step({1.7f, 0, 0, 0}), AACHER_OK) << e.error;
+    ASSERT_FALSE(e.r.truncated) << e.info;
+  }
+  expect_targets_inside(emu, -1.7, 1.7);
+  double highest = -10;
+  for (const auto &t : emu.targets()) {
+    EXPECT_LE(t.q[0], 0.3);
+    highest = std::max(highest, t.q[0]);
+  }
+  EXPECT_DOUBLE_EQ(highest, 0.3);
+  EXPECT_NEAR(e.obs[0], 0.3, 0.05);
+}
+
+TEST(Bridge, DryRunReadsStateButSendsNoMotion) {
+  Emulator emu;
+  Env e("AuboBridgeReach", emu.port, {{}, {}, {{"dry_run", true}}, {}});
+  ASSERT_TRUE(e.env) << e.error;
+  ASSERT_EQ(e.reset(), AACHER_OK) << e.error;
+  for (int t = 0; t < 5; ++t) ASSERT_EQ(e.step({1.7f, 1.7f, 1.7f, 1.7f}), AACHER_OK) << e.error;
+  EXPECT_TRUE(emu.targets().empty());
+  for (int j = 0; j < 4; ++j) EXPECT_EQ(e.obs[j], 0.0f);
+  emu.inject("protective_stop");  // still gated on the modes
+  ASSERT_EQ(e.step({0, 0, 0, 0}), AACHER_OK) << e.error;
+  EXPECT_TRUE(e.r.truncated);
+  EXPECT_NE(e.info.find("ProtectiveStop"), std::string::npos) << e.info;
+}
+
+TEST(Bridge, NoControllerGivesAClearErrorWithinTheConnectTimeout) {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);  // a port that was free a moment ago
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t len = sizeof a;
+  ASSERT_EQ(bind(fd, reinterpret_cast<sockaddr *>(&a), sizeof a), 0);
+  getsockname(fd, reinterpret_cast<sockaddr *>(&a), &len);
+  close(fd);
+  Env e("AuboBridgeReach", ntohs(a.sin_port), {{}, {{"connect_timeout_s", 0.5}}, {}, {}});
+  ASSERT_TRUE(e.env) << e.error;
+  const auto t0 = Clock::now();
+  EXPECT_EQ(e.reset(), AACHER_IO_ERROR);
+  EXPECT_NE(e.error.find("cannot connect to 127.0.0.1:"), std::string::npos) << e.error;
+  EXPECT_LT(seconds_since(t0), 1.5);
+}
+
+// A peer that accepts and then streams bytes without ever ending a line: the line cap ends it, not memory.
+TEST(Bridge, APeerThatNeverEndsALineIsCutOff) {
+  const int lfd = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t len = sizeof a;
+  ASSERT_EQ(bind(lfd, reinterpret_cast<sockaddr *>(&a), sizeof a), 0);
+  ASSERT_EQ(listen(lfd, 1), 0);
+  getsockname(lfd, reinterpret_cast<sockaddr *>(&a), &len);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int c = accept(lfd, nullptr, nullptr);
+    std::string junk(65536, '\x7f');
+    for (int k = 0; k < 200; ++k)
+      if (send(c, junk.data(), junk.size(), MSG_NOSIGNAL) <= 0) break;
+    _exit(0);
+  }
+  close(lfd);
+  Env e("AuboBridgeReach", ntohs(a.sin_port), {{}, {{"request_timeout_s", 2.0}}, {}, {}});
+  ASSERT_TRUE(e.env) << e.error;
+  const auto t0 = Clock::now();
+  EXPECT_EQ(e.reset(), AACHER_IO_ERROR);
+  EXPECT_NE(e.error.find("longer than 1048576 bytes"), std::string::npos) << e.error;
+  EXPECT_LT(seconds_since(t0), 2.5);
+  kill(pid, SIGTERM);
+  waitpid(pid, nullptr, 0);
+}
+
+// The host steps episodes_per_cycle instances at once; only one may drive the arm.
+TEST(Bridge, OnlyOneInstanceDrivesAnArmAtATime) {
+  Emulator emu;
+  Overrides short_episodes{{{"max_steps", 2}}, {}, {}, {}};
+  Env a("AuboBridgeReach", emu.port, short_episodes), b("AuboBridgeReach", emu.port, short_episodes);
+  ASSERT_TRUE(a.env && b.env) << a.error << b.error;
+  ASSERT_EQ(a.reset(), AACHER_OK) << a.error;
+  EXPECT_EQ(b.reset(), AACHER_IO_ERROR);
+  EXPECT_NE(b.error.find("in an episode of another instance"), std::string::npos) << b.error;
+  ASSERT_EQ(a.step({0, 0, 0, 0}), AACHER_OK) << a.error;
+  ASSERT_EQ(a.step({0, 0, 0, 0}), AACHER_OK) << a.error;
+  ASSERT_TRUE(a.r.truncated);  // the episode is over: the arm is free
+  ASSERT_EQ(b.reset(), AACHER_OK) << b.error;
+  ASSERT_EQ(b.step({0, 0, 0, 0}), AACHER_OK) << b.error;
+}
+
+TEST(Bridge, BadSettingsAreRefusedWithTheField) {
+  Env e("AuboBridgeReach", 1, {{}, {}, {}, {{"lower", {0.5, -1.7, -1.7, -1.7}}, {"upper", {0.2, 1.7, 1.7, 1.7}}}});
+  EXPECT_FALSE(e.env);
+  EXPECT_NE(e.error.find("'lower'/'upper'"), std::string::npos) << e.error;
+  Env d("AuboBridgeReach", 1, {{}, {}, {}, {{"driven_joints", {0, 1, 1, 3}}}});
+  EXPECT_FALSE(d.env);
+  EXPECT_NE(d.error.find("driven_joints"), std::string::npos) << d.error;
+}
+
+}  // namespace
