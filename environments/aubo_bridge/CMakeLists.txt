@@ -2,9 +2,6 @@
 # helper). The plugin needs only nlohmann-json and POSIX sockets; the emulator reuses the Simbody arm `aubo_sim`.
 find_package(nlohmann_json 3 REQUIRED)
 
-if(NOT _AACHER_SDK_FUNCTIONS_DIR)
-  set(_AACHER_SDK_FUNCTIONS_DIR ${PROJECT_SOURCE_DIR}/sdk/cmake)
-endif()
 aacher_add_plugin(aubo_bridge bridge.cpp rpc.cpp)
 target_link_libraries(aubo_bridge PRIVATE nlohmann_json::nlohmann_json)
 

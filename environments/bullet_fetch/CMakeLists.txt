@@ -1,10 +1,6 @@
 # bullet_fetch.so: FetchReach, FetchPush, FetchSlide, FetchPickAndPlace on Bullet's btMultiBody.
 find_package(Bullet REQUIRED)  # CMake's FindBullet: BULLET_INCLUDE_DIRS, BULLET_LIBRARIES (Debian libbullet-dev)
 
-# aacher_add_plugin reads _AACHER_SDK_FUNCTIONS_DIR, which sdk/ sets in its own directory scope only.
-if(NOT _AACHER_SDK_FUNCTIONS_DIR)
-  set(_AACHER_SDK_FUNCTIONS_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../../sdk/cmake)
-endif()
 aacher_add_plugin(bullet_fetch bullet_fetch.cpp fetch_sim.cpp)
 target_include_directories(bullet_fetch SYSTEM PRIVATE ${BULLET_INCLUDE_DIRS})
 target_link_libraries(bullet_fetch PRIVATE aacher::robots ${BULLET_LIBRARIES} Eigen3::Eigen)

@@ -17,10 +17,6 @@ target_include_directories(aubo_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(aubo_sim PUBLIC aacher::robots PRIVATE SimTKsimbody SimTKmath SimTKcommon)
 
 set(AACHER_AUBO_URDF ${AACHER_ROBOTS_DIR}/aubo_i5/aubo_i5.urdf CACHE INTERNAL "default AUBO-i5 URDF")
-# aacher_add_plugin reads this variable, but sdk/ sets it in its own directory scope only (reported upstream).
-if(NOT _AACHER_SDK_FUNCTIONS_DIR)
-  set(_AACHER_SDK_FUNCTIONS_DIR ${PROJECT_SOURCE_DIR}/sdk/cmake)
-endif()
 aacher_add_plugin(simbody_aubo plugin.cpp)
 target_link_libraries(simbody_aubo PRIVATE aubo_sim)
 target_compile_definitions(simbody_aubo PRIVATE AACHER_AUBO_URDF="${AACHER_AUBO_URDF}")

@@ -4,10 +4,6 @@ if(NOT TARGET aacher_host)
   return()
 endif()
 
-# aacher_add_plugin reads this variable, which sdk/ sets in its own directory scope only (reported to the lead).
-if(NOT _AACHER_SDK_FUNCTIONS_DIR)
-  set(_AACHER_SDK_FUNCTIONS_DIR ${PROJECT_SOURCE_DIR}/sdk/cmake)
-endif()
 aacher_add_plugin(exp_test_plugins test_plugins.cpp)
 set_target_properties(exp_test_plugins PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/plugins)
 

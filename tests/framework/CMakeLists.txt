@@ -2,11 +2,6 @@
 # The test plugins go to their own folder, never to <build>/plugins, so normal `aacher plugins` does not see them.
 set(FW_TEST_PLUGIN_DIR ${CMAKE_CURRENT_BINARY_DIR}/test_plugins)
 
-# aacher_add_plugin reads this variable, which sdk/ sets in its own directory scope only (reported to the lead).
-if(NOT _AACHER_SDK_FUNCTIONS_DIR)
-  set(_AACHER_SDK_FUNCTIONS_DIR ${PROJECT_SOURCE_DIR}/sdk/cmake)
-endif()
-
 aacher_add_plugin(test_good plugins/good_plugin.cpp)
 aacher_add_plugin(test_good_copy plugins/good_plugin.cpp)  # same ids again: the first found wins
 aacher_add_plugin(test_broken plugins/broken_plugin.cpp)

@@ -21,9 +21,6 @@ if(MPIEXEC_EXECUTABLE)
   set(_mpirun ${MPIEXEC_EXECUTABLE})
 endif()
 
-if(NOT _AACHER_SDK_FUNCTIONS_DIR)
-  set(_AACHER_SDK_FUNCTIONS_DIR ${PROJECT_SOURCE_DIR}/sdk/cmake)
-endif()
 aacher_add_plugin(mpi_test_plugins mpi_test_plugins.cpp)
 set_target_properties(mpi_test_plugins PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/plugins)
 
