@@ -3,7 +3,7 @@
 set -euo pipefail
 pkgs=(
   build-essential cmake pkg-config git
-  libeigen3-dev libbullet-dev libsimbody-dev libassimp-dev liburdfdom-dev
+  libeigen3-dev libbullet-dev libsimbody-dev libassimp-dev liburdfdom-dev libtinyxml-dev
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libopenmpi-dev openmpi-bin gnuplot-nox
