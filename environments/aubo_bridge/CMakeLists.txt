@@ -3,6 +3,7 @@
 find_package(nlohmann_json 3 REQUIRED)
 
 aacher_add_plugin(aubo_bridge bridge.cpp rpc.cpp)
+target_include_directories(aubo_bridge PRIVATE ${PROJECT_SOURCE_DIR}/environments/common)
 target_link_libraries(aubo_bridge PRIVATE nlohmann_json::nlohmann_json)
 
 if(TARGET aubo_sim)

@@ -15,6 +15,7 @@
 #include <thread>
 #include <vector>
 
+#include "aubo_reach_reward.hpp"
 #include "rpc.hpp"
 
 namespace {
@@ -62,39 +63,8 @@ std::string servo_code_name(int c) {
   }
 }
 
-// The same reward as simbody_aubo's AuboReach, computed in float the same way.
-struct Reward {
-  bool sparse = false;
-  double threshold = 0.1;
-  static float distance(const float *a, const float *d) {
-    double s = 0;
-    for (int j = 0; j < kDriven; ++j) {
-      const double e = static_cast<double>(a[j]) - static_cast<double>(d[j]);
-      s += e * e;
-    }
-    return static_cast<float>(std::sqrt(s));
-  }
-  float reward(const float *a, const float *d) const {
-    const float dist = distance(a, d);
-    return sparse ? -static_cast<float>(dist > threshold) : -dist;
-  }
-  float success(const float *a, const float *d) const { return distance(a, d) < threshold ? 1.0f : 0.0f; }
-};
-
-class BridgeReward : public aacher::sdk::GoalReward {
- public:
-  explicit BridgeReward(Reward r) : r_(r) {}
-  uint32_t goal_dim() const override { return kDriven; }
-  void compute_reward(uint32_t n, const float *a, const float *d, float *out) const override {
-    for (uint32_t k = 0; k < n; ++k) out[k] = r_.reward(a + k * kDriven, d + k * kDriven);
-  }
-  void is_success(uint32_t n, const float *a, const float *d, float *out) const override {
-    for (uint32_t k = 0; k < n; ++k) out[k] = r_.success(a + k * kDriven, d + k * kDriven);
-  }
-
- private:
-  Reward r_;
-};
+using aacher::aubo_reach::Reward;
+static_assert(kDriven == aacher::aubo_reach::kGoalDim);
 
 // One arm, one driver: the controllers ("host:port") that an instance of this process is running an episode
 // on. The host steps several env instances at once when train.episodes_per_cycle > 1; two of them servoing one
@@ -202,7 +172,7 @@ class BridgeReach : public aacher::sdk::GoalEnv {
   const aacher_env_spec &spec() const override { return spec_; }
   Indices goal_indices() const override { return {0, 1, 2}; }
   std::unique_ptr<aacher::sdk::GoalReward> make_reward() const override {
-    return std::make_unique<BridgeReward>(reward_);
+    return std::make_unique<aacher::aubo_reach::GoalReward>(reward_);
   }
 
   // Connects (again, after a fault), checks the controller's modes, moves to the start and enters servo mode.

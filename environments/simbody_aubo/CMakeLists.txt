@@ -18,5 +18,6 @@ target_link_libraries(aubo_sim PUBLIC aacher::robots PRIVATE SimTKsimbody SimTKm
 
 set(AACHER_AUBO_URDF ${AACHER_ROBOTS_DIR}/aubo_i5/aubo_i5.urdf CACHE INTERNAL "default AUBO-i5 URDF")
 aacher_add_plugin(simbody_aubo plugin.cpp)
+target_include_directories(simbody_aubo PRIVATE ${PROJECT_SOURCE_DIR}/environments/common)
 target_link_libraries(simbody_aubo PRIVATE aubo_sim)
 target_compile_definitions(simbody_aubo PRIVATE AACHER_AUBO_URDF="${AACHER_AUBO_URDF}")

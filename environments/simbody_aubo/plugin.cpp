@@ -8,6 +8,7 @@
 #include <memory>
 #include <string>
 
+#include "aubo_reach_reward.hpp"
 #include "aubo_sim.hpp"
 
 #ifndef AACHER_AUBO_URDF
@@ -22,39 +23,8 @@ using aacher::aubo::kDriven;
 constexpr double kRange = 1.7;      // joint range of the task, rad (the authors' env)
 constexpr double kStepScale = 0.05;  // rad of target change per unit of action
 
-// The task reward, shared by step() and the detached compute_reward so the two agree bit for bit.
-struct Reward {
-  bool sparse = false;
-  double threshold = 0.1;
-  static float distance(const float *a, const float *d) {
-    double s = 0;
-    for (int j = 0; j < kDriven; ++j) {
-      const double e = static_cast<double>(a[j]) - static_cast<double>(d[j]);
-      s += e * e;
-    }
-    return static_cast<float>(std::sqrt(s));
-  }
-  float reward(const float *a, const float *d) const {
-    const float dist = distance(a, d);
-    return sparse ? -static_cast<float>(dist > threshold) : -dist;
-  }
-  float success(const float *a, const float *d) const { return distance(a, d) < threshold ? 1.0f : 0.0f; }
-};
-
-class AuboReward : public aacher::sdk::GoalReward {
- public:
-  explicit AuboReward(Reward r) : r_(r) {}
-  uint32_t goal_dim() const override { return kDriven; }
-  void compute_reward(uint32_t n, const float *a, const float *d, float *out) const override {
-    for (uint32_t k = 0; k < n; ++k) out[k] = r_.reward(a + k * kDriven, d + k * kDriven);
-  }
-  void is_success(uint32_t n, const float *a, const float *d, float *out) const override {
-    for (uint32_t k = 0; k < n; ++k) out[k] = r_.success(a + k * kDriven, d + k * kDriven);
-  }
-
- private:
-  Reward r_;
-};
+using aacher::aubo_reach::Reward;
+static_assert(kDriven == aacher::aubo_reach::kGoalDim);
 
 // SplitMix64 seeding a xoshiro256** stream: portable, so a seed gives the same episode on every platform.
 class Rng {
@@ -132,7 +102,7 @@ class AuboReach : public aacher::sdk::GoalEnv {
   const aacher_env_spec &spec() const override { return spec_; }
   Indices goal_indices() const override { return {0, 1, 2}; }
   std::unique_ptr<aacher::sdk::GoalReward> make_reward() const override {
-    return std::make_unique<AuboReward>(reward_);
+    return std::make_unique<aacher::aubo_reach::GoalReward>(reward_);
   }
 
   void reset(uint64_t seed, float *const *obs) override {
