@@ -162,19 +162,6 @@ std::string fixed(double v, int decimals) {
   return out;
 }
 
-std::string duration_text(double s) {
-  if (!std::isfinite(s) || s < 0) return "?";
-  char buf[48];
-  const long long t = std::llround(s);
-  if (t >= 3600)
-    std::snprintf(buf, sizeof buf, "%lldh%02lldm", t / 3600, (t % 3600) / 60);
-  else if (t >= 60)
-    std::snprintf(buf, sizeof buf, "%lldm%02llds", t / 60, t % 60);
-  else
-    std::snprintf(buf, sizeof buf, "%llds", t);
-  return buf;
-}
-
 // A file-name-safe form of an env label.
 std::string file_label(const std::string &s) {
   std::string out;
@@ -238,6 +225,19 @@ struct Group {
 };
 
 }  // namespace
+
+std::string duration_text(double s) {
+  if (!std::isfinite(s) || s < 0) return "?";
+  char buf[48];
+  const long long t = std::llround(s);
+  if (t >= 3600)
+    std::snprintf(buf, sizeof buf, "%lldh%02lldm", t / 3600, (t % 3600) / 60);
+  else if (t >= 60)
+    std::snprintf(buf, sizeof buf, "%lldm%02llds", t / 60, t % 60);
+  else
+    std::snprintf(buf, sizeof buf, "%llds", t);
+  return buf;
+}
 
 std::string table1_env(const std::string &env_id) {
   std::string id = env_id;

@@ -17,6 +17,9 @@ namespace aacher::host {
 // The paper's column for an env id: FetchPush (or FetchPush-v1) -> Push, AuboReach -> AuboReach; others as given.
 std::string table1_env(const std::string &env_id);
 
+// A wall time for people: "42s", "9m23s", "2h05m"; "?" for a negative or non-finite value.
+std::string duration_text(double seconds);
+
 struct ReportOptions {
   std::string dir;       // a run folder or a sweep folder (searched recursively for progress.csv)
   long long epoch = -1;  // the table's epoch as progress.csv counts it (from 0); -1: the last

@@ -24,6 +24,7 @@
 #include "checkpoint.hpp"
 #include "config.hpp"
 #include "progress.hpp"
+#include "report.hpp"
 
 namespace fs = std::filesystem;
 
@@ -109,19 +110,6 @@ std::string now_text() {
   const std::time_t t = std::time(nullptr);
   char buf[32];
   std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M:%S", std::localtime(&t));
-  return buf;
-}
-
-std::string duration_text(double s) {
-  if (!(s >= 0) || !std::isfinite(s)) return "?";
-  const long long t = std::llround(s);
-  char buf[48];
-  if (t >= 3600)
-    std::snprintf(buf, sizeof buf, "%lldh%02lldm", t / 3600, (t % 3600) / 60);
-  else if (t >= 60)
-    std::snprintf(buf, sizeof buf, "%lldm%02llds", t / 60, t % 60);
-  else
-    std::snprintf(buf, sizeof buf, "%llds", t);
   return buf;
 }
 
