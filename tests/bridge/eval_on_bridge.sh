@@ -5,15 +5,8 @@
 set -u
 emulator=$1 aacher=$2 config=$3
 dir=$(mktemp -d) || exit 1
-"$emulator" --port 0 --log "$dir/targets.log" >"$dir/out" 2>"$dir/err" &
-pid=$!
-trap 'kill $pid 2>/dev/null; wait $pid 2>/dev/null; rm -rf "$dir"' EXIT
-for _ in $(seq 100); do
-  grep -q '^listening on' "$dir/out" 2>/dev/null && break
-  sleep 0.1
-done
-port=$(sed -n 's/^listening on 127\.0\.0\.1:\([0-9]*\)$/\1/p' "$dir/out")
-[ -n "$port" ] || { echo "the emulator did not start:"; cat "$dir/err"; exit 1; }
+. "$(dirname "$0")/emulator.sh"
+start_emulator "$dir" "$emulator" --log "$dir/targets.log"
 export AACHER_AUBO_PORT=$port
 "$aacher" train "$config" --set run_dir="$dir/run" --set train.epochs=1 --set train.cycles=1 \
   --set train.batches_per_cycle=5 --set train.test_episodes=1 || { echo "train on the bridge failed"; exit 1; }
