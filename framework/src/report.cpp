@@ -84,7 +84,7 @@ const char *paper_value(const std::string &setting, int metric, const std::strin
 struct Run {
   std::string dir, env, setting;
   std::map<long long, std::array<double, kMetricCount>> epochs;  // epoch -> metric values (nan when missing)
-  double wall_s = kNaN;                                          // time/total_s of its last row
+  std::map<long long, double> wall_s;                            // epoch -> time/total_s (nan when missing)
 };
 
 struct Stats {
@@ -327,7 +327,7 @@ int run_report(const ReportOptions &o) {
       if (!std::isfinite(e)) continue;
       auto &values = r.epochs[std::llround(e)];
       for (int m = 0; m < kMetricCount; ++m) values[size_t(m)] = field(cols[m]);
-      r.wall_s = field(time_col);
+      r.wall_s[std::llround(e)] = field(time_col);
     }
     if (!r.epochs.empty()) runs.push_back(std::move(r));
   }
@@ -445,16 +445,19 @@ int run_report(const ReportOptions &o) {
         md += "\n";
       }
     }
-    md += "\n## Seeds and mean wall time per run\n" + header();
+    md += "\n## Seeds and mean wall time per run (to the cell's epoch)\n" + header();
     for (const std::string &setting : settings) {
       md += "| " + setting + " |";
       for (const std::string &env : envs) {
         const auto g = groups.find({env, setting});
         std::string cell = "\u2013";
         if (g != groups.end()) {
-          const auto n = g->second.runs_at.find(at.at(g->first));
+          const long long e = at.at(g->first);
+          const auto n = g->second.runs_at.find(e);
+          // The seeds' time to the cell's epoch, so a run still going does not pull the mean down.
           std::vector<double> walls;
-          for (const Run *r : g->second.runs) walls.push_back(r->wall_s);
+          for (const Run *r : g->second.runs)
+            if (const auto w = r->wall_s.find(e); w != r->wall_s.end()) walls.push_back(w->second);
           const size_t seeds = n == g->second.runs_at.end() ? 0 : n->second;
           cell = std::to_string(seeds) + (seeds == 1 ? " seed, " : " seeds, ") +
                  duration_text(stats(walls).mean);

@@ -118,7 +118,8 @@ TEST(Report, AggregatesTablesAndPlots) {
   const std::string q = "| A10C10 | " + cell(f("AuboReach", "A10C10"), "test/mean_Q", 2, 3) + " @2 (-5.49) | " +
                         cell(f("Push", "A10C10"), "test/mean_Q", 3, 3) + " (-5.016) |\n";
   EXPECT_NE(md.find(q), std::string::npos) << q << "\n" << md;
-  EXPECT_NE(md.find("| A10C10 | 3 seeds, 37s | 3 seeds, 40s |"), std::string::npos) << md;
+  // Wall time: each seed's time/total_s at the cell's epoch (AuboReach A10C10 is at epoch 2).
+  EXPECT_NE(md.find("| A10C10 | 3 seeds, 30s | 3 seeds, 40s |"), std::string::npos) << md;
 
   for (const char *env : {"AuboReach", "Push"}) {
     check_png(s / ("runs/plot_" + std::string(env) + ".png"));
@@ -139,6 +140,12 @@ TEST(Report, AggregatesTablesAndPlots) {
       << md1;
   EXPECT_EQ(md1.find(" @"), std::string::npos) << md1;
   EXPECT_FALSE(fs::exists(s / "epoch1/plot_Push.png"));
+
+  // --epoch 3: the seed that stopped at epoch 2 counts neither as a seed nor in the wall time.
+  o.epoch = 3;
+  o.out_dir = s / "epoch3";
+  ASSERT_EQ(report_quiet(run_report, o), 0);
+  EXPECT_NE(read(s / "epoch3/summary.md").find("| A10C10 | 2 seeds, 40s | 3 seeds, 40s |"), std::string::npos);
 }
 
 TEST(Report, MissingGnuplotNamesThePackage) {
