@@ -14,6 +14,7 @@ option(AACHER_NATIVE "Optimise for this machine's CPU (-march=native); OFF gives
 option(AACHER_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 option(AACHER_BUILD_TESTS "Build the tests" ON)
 option(AACHER_BUILD_BENCHMARKS "Build the benchmarks" ON)
+option(AACHER_FUZZ "Also build the libFuzzer targets of tests/fuzz, with ASan and UBSan (clang only)" OFF)
 
 add_compile_options(-Wall -Wextra)
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
@@ -21,9 +22,18 @@ set(CMAKE_C_FLAGS_RELEASE "-O3 -DNDEBUG")
 if(AACHER_NATIVE)
   add_compile_options(-march=native)
 endif()
+if(AACHER_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "AACHER_FUZZ needs clang (e.g. -DCMAKE_CXX_COMPILER=clang++-14 -DCMAKE_C_COMPILER=clang-14)")
+  endif()
+  set(AACHER_SANITIZE ON)  # the fuzz targets always run under ASan and UBSan
+endif()
 if(AACHER_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")  # clang links the runtime into executables only
+    set(AACHER_SDK_ALLOW_UNDEFINED ON)
+  endif()
 endif()
 
 # Every plugin the project builds lands here; the host scans this folder.
@@ -43,4 +53,7 @@ add_subdirectory(plugins ${CMAKE_BINARY_DIR}/plugin-projects)  # keep <build>/pl
 if(AACHER_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+elseif(AACHER_FUZZ)
+  enable_testing()
+  add_subdirectory(tests/fuzz)
 endif()

@@ -10,6 +10,7 @@ pkgs=(
   slurm-wlm munge  # the Slurm sweep test starts its own single-node cluster (tests/slurm)
   python3-dev python3-numpy pybind11-dev
   ffmpeg  # aacher render: encodes the frames as GIF or MP4
+  clang-14 libclang-rt-14-dev  # the libFuzzer targets of tests/fuzz
 )
 missing=()
 for p in "${pkgs[@]}"; do

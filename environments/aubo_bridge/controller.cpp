@@ -46,6 +46,19 @@ void Controller::connect(const std::string &host, int port, double timeout_s, do
   peer_ = host + ":" + std::to_string(port);
   request_timeout_ = request_timeout_s;
   rpc_.connect(host, port, timeout_s);
+  ask_robot_name();
+}
+
+void Controller::attach(int fd, double request_timeout_s) {
+  host_.clear();
+  port_ = 0;
+  peer_ = "socket " + std::to_string(fd);
+  request_timeout_ = request_timeout_s;
+  rpc_.attach(fd, peer_);
+  ask_robot_name();
+}
+
+void Controller::ask_robot_name() {
   const nlohmann::json names = rpc_.call("getRobotNames", nlohmann::json::array(), request_timeout_);
   if (!names.is_array() || names.empty() || !names[0].is_string() || names[0].get<std::string>().empty())
     throw RpcError("getRobotNames: expected a list of robot names, got " + shown(names));

@@ -24,6 +24,8 @@ class Controller {
   // Connects within timeout_s and asks for the robot's name (getRobotNames), which scopes every robot call
   // ("rob1.RobotState.getJointPositions"). Throws RpcError.
   void connect(const std::string &host, int port, double timeout_s, double request_timeout_s);
+  // The same over a connected socket (RpcClient::attach); a stop's reconnect then has no address and fails.
+  void attach(int fd, double request_timeout_s);
   bool connected() const { return rpc_.connected(); }
   void close() { rpc_.close(); }
   const std::string &peer() const { return peer_; }
@@ -40,6 +42,7 @@ class Controller {
   std::string stop(double deadline_s);
 
  private:
+  void ask_robot_name();  // getRobotNames: the first name scopes every robot call
   nlohmann::json call(const char *name, const nlohmann::json &params, double timeout_s = -1);
   std::string scoped(const char *name) const { return robot_ + "." + name; }
   RpcClient rpc_;

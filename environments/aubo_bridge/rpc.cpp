@@ -109,9 +109,13 @@ Read receive(int fd, std::string &buf, Clock::time_point deadline) {
 }  // namespace
 
 void RpcClient::connect(const std::string &host, int port, double timeout_s) {
+  attach(open_tcp(host, port, timeout_s), host + ":" + std::to_string(port));
+}
+
+void RpcClient::attach(int fd, const std::string &peer) {
   close();
-  peer_ = host + ":" + std::to_string(port);
-  fd_ = open_tcp(host, port, timeout_s);
+  peer_ = peer;
+  fd_ = fd;
 }
 
 void RpcClient::send_request(const std::string &method, const nlohmann::json &params, int64_t id,
@@ -206,9 +210,13 @@ void StateStream::close() {
 }
 
 void StateStream::connect(const std::string &host, int port, double timeout_s) {
+  attach(open_tcp(host, port, timeout_s), "state stream " + host + ":" + std::to_string(port));
+}
+
+void StateStream::attach(int fd, const std::string &peer) {
   close();
-  peer_ = "state stream " + host + ":" + std::to_string(port);
-  fd_ = open_tcp(host, port, timeout_s);
+  peer_ = peer;
+  fd_ = fd;
   samples_ = 0;
 }
 

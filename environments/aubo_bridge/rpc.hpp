@@ -37,6 +37,8 @@ class RpcClient {
 
   // Throws RpcError when the connection is not up within timeout_s.
   void connect(const std::string &host, int port, double timeout_s);
+  // Takes over a connected non-blocking stream socket (the fuzzer's socketpair) in place of connect().
+  void attach(int fd, const std::string &peer);
   bool connected() const { return fd_ >= 0; }
   // The link failed (timeout, lost socket, malformed answer): later bytes no longer match requests in order.
   bool broken() const { return broken_; }
@@ -75,6 +77,8 @@ class StateStream {
   StateStream &operator=(const StateStream &) = delete;
 
   void connect(const std::string &host, int port, double timeout_s);
+  // Takes over a connected non-blocking stream socket (the fuzzer's socketpair) in place of connect().
+  void attach(int fd, const std::string &peer);
   bool connected() const { return fd_ >= 0; }
   void close();
   // Reads every sample that arrives within wait_s (0: only what is there now); returns how many.

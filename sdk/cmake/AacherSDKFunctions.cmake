@@ -12,7 +12,10 @@ function(aacher_add_plugin name)
     CXX_VISIBILITY_PRESET hidden
     VISIBILITY_INLINES_HIDDEN ON)
   if(NOT APPLE)
-    target_link_options(${name} PRIVATE
-      "LINKER:--version-script=${CMAKE_CURRENT_FUNCTION_LIST_DIR}/plugin.map" "LINKER:--no-undefined")
+    target_link_options(${name} PRIVATE "LINKER:--version-script=${CMAKE_CURRENT_FUNCTION_LIST_DIR}/plugin.map")
+    # Off only where clang's sanitizer runtime lives in the executable, not in the plugin.
+    if(NOT AACHER_SDK_ALLOW_UNDEFINED)
+      target_link_options(${name} PRIVATE "LINKER:--no-undefined")
+    endif()
   endif()
 endfunction()

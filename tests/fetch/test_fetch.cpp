@@ -487,10 +487,10 @@ TEST(Fingers, ZeroActionHoldsTheOpening) {
 
 // baselines' behaviour policy around an untrained actor (30 % uniform actions, else N(0, 0.2) clipped): how often
 // it moves the PickAndPlace box, the first contacts HER learns from. FETCH_EXPLORE_EPISODES sets the episode count
-// (default 200; the README's numbers are from 800).
+// (default 400: at 200 the count of one compiler's rounding sat at the threshold; the README's numbers are from 800).
 TEST(Explore, PickAndPlaceExplorationTouchesTheBox) {
   const char *env_n = std::getenv("FETCH_EXPLORE_EPISODES");
-  const int n = env_n ? std::max(1, std::atoi(env_n)) : 200;
+  const int n = env_n ? std::max(1, std::atoi(env_n)) : 400;
   Env env("FetchPickAndPlace");
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<float> u(-1, 1), p(0, 1);
@@ -519,7 +519,8 @@ TEST(Explore, PickAndPlaceExplorationTouchesTheBox) {
   std::printf("PickAndPlace exploration, %d episodes: box moved > 1 cm in %d, lifted > 2 cm in %d; finger gap >= 6 cm "
               "in %.3f of steps\n",
               n, moved, lifted, double(wide) / double(steps));
-  // Measured from the start at Gymnasium's height (z 0.535): 14/200, 77/800; from the old z 0.58: 8/200, 38/800.
+  // Measured from the start at Gymnasium's height (z 0.535): 77/800 (GCC -O3), 76/800 (clang -O1 with ASan); from the
+  // old z 0.58: 38/800.
   EXPECT_GE(moved, n / 20) << moved << "/" << n;
 }
 

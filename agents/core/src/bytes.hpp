@@ -51,7 +51,7 @@ struct Reader {
                                " were expected");
     if (n > (size - pos) / sizeof(T)) throw std::runtime_error("file is truncated");
     Vec v(n);
-    std::memcpy(v.data(), data + pos, n * sizeof(T));
+    if (n > 0) std::memcpy(v.data(), data + pos, n * sizeof(T));  // an empty vector's data() may be null
     pos += n * sizeof(T);
     return v;
   }

@@ -51,12 +51,11 @@ void log_error(const std::string &message) { logger()->error("{}", message); }
 void plugin_log(const aacher_host *, aacher_log_level level, const char *source, const char *message) {
   const char *src = source ? source : "plugin";
   const char *msg = message ? message : "";
-  switch (level) {
-    case AACHER_LOG_DEBUG: logger()->debug("[{}] {}", src, msg); break;
-    case AACHER_LOG_INFO: logger()->info("[{}] {}", src, msg); break;
-    case AACHER_LOG_WARN: logger()->warn("[{}] {}", src, msg); break;
-    default: logger()->error("[{}] {}", src, msg); break;
-  }
+  const spdlog::level::level_enum to = level == AACHER_LOG_DEBUG  ? spdlog::level::debug
+                                      : level == AACHER_LOG_INFO ? spdlog::level::info
+                                      : level == AACHER_LOG_WARN ? spdlog::level::warn
+                                                                 : spdlog::level::err;
+  logger()->log(to, "[{}] {}", src, msg);
 }
 
 }  // namespace aacher::host

@@ -1,0 +1,4 @@
+env:
+  id: PointMass
+agent:
+  id: ddpg_her
