@@ -1,5 +1,7 @@
 // The sweep file loader and the sweep runner, on the fake `aacher` (fake_aacher.sh).
+#include <fcntl.h>
 #include <signal.h>
+#include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -394,6 +396,30 @@ TEST(Sweep, DryRunStartsNothing) {
       << out;
   EXPECT_FALSE(fs::exists(s / "out"));
   EXPECT_FALSE(fs::exists(s / "fake.log"));
+}
+
+// A second sweep on a folder another sweep holds is refused, naming the holder's pid, and starts nothing; once the
+// holder is gone the folder is free again.
+TEST(Sweep, ASecondSweepOnTheSameFolderIsRefused) {
+  Scratch s;
+  FakeEnv env(s);
+  const std::string file = sweep_file(s, "  beta: {agent.id: ddpg_her}\n", "1");
+  fs::create_directories(s / "out");
+  const int fd = ::open((s / "out/sweep.lock").c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(::flock(fd, LOCK_EX | LOCK_NB), 0);
+  ASSERT_EQ(::write(fd, "4242\n", 5), 5);
+  try {
+    run_sweep(options(file, 1));
+    ADD_FAILURE() << "a second sweep on a held folder ran";
+  } catch (const std::runtime_error &e) {
+    EXPECT_NE(std::string(e.what()).find("is in use by another `aacher sweep` (pid 4242"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_FALSE(fs::exists(s / "fake.log"));
+  ::close(fd);
+  ASSERT_EQ(run_sweep(options(file, 1)), 0);
+  EXPECT_EQ(fake_log(s / "fake.log").size(), 2u);
 }
 
 // `ranks: N` in a setting: kept out of the overrides, refused by a local sweep, and run under srun with N tasks
