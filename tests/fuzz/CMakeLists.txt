@@ -5,7 +5,7 @@ if(NOT AACHER_FUZZ)
   return()
 endif()
 set(_fuzz_targets config urdf rpc checkpoint)
-# Inputs per target in CTest: a few seconds to a minute each on one core (README.md gives the rates).
+# Inputs per target in CTest: 2-25 s each under ASan on one core of the 2-core development VM.
 set(_fuzz_runs_config 4000)
 set(_fuzz_runs_urdf 4000)
 set(_fuzz_runs_rpc 20000)
