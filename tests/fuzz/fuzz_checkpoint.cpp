@@ -15,13 +15,12 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
-#include <iterator>
 #include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "aacher/file_io.hpp"
 #include "aacher/learning/learner.hpp"
 
 namespace {
@@ -89,13 +88,9 @@ void exercise(Learner &l) {
 }
 
 // A digest of the state a load replaces: parameters, normaliser totals, updates, replay contents' size.
-uint64_t fnv1a64(const uint8_t *p, size_t n, uint64_t h = 0xcbf29ce484222325ull) {
-  for (size_t i = 0; i < n; ++i) h = (h ^ p[i]) * 0x100000001b3ull;
-  return h;
-}
 uint64_t digest(Learner &l) {
-  uint64_t h = 0xcbf29ce484222325ull;
-  auto add = [&](const void *p, size_t n) { h = fnv1a64(static_cast<const uint8_t *>(p), n, h); };
+  uint64_t h = aacher::kFnv1a64Offset;
+  auto add = [&](const void *p, size_t n) { h = aacher::fnv1a64(p, n, h); };
   for (auto *v : {&l.actor_params(), &l.critic_params(), &l.target_actor_params(), &l.target_critic_params()})
     add(v->data(), v->size() * sizeof(float));
   for (auto *s : {&l.obs_stats(), &l.goal_stats()}) {
@@ -126,8 +121,8 @@ void write_seeds(const std::string &dir) {
   auto seed = [&](const std::string &name, Learner &l, bool with_replay) {
     const std::string file = dir + "/" + name + ".agent";
     l.save(file, with_replay);
-    std::ifstream in(file, std::ios::binary);
-    std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::string text = aacher::read_file(file);
+    std::vector<uint8_t> bytes(text.begin(), text.end());
     std::remove(file.c_str());
     const bool raw = name == "raw";
     bytes.insert(bytes.begin(), raw ? 1 : 0);
@@ -166,7 +161,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   if ((data[0] & 1) == 0 && file.size() >= 20) {  // the header's size field, then the checksum
     const uint64_t total = file.size() + 8;
     std::memcpy(file.data() + 12, &total, 8);
-    const uint64_t sum = fnv1a64(file.data(), file.size());
+    const uint64_t sum = aacher::fnv1a64(file.data(), file.size());  // the checkpoint's own checksum
     file.insert(file.end(), reinterpret_cast<const uint8_t *>(&sum), reinterpret_cast<const uint8_t *>(&sum) + 8);
   }
   write_bytes(path_for_input(), file.data(), file.size());
