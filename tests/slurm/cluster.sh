@@ -24,9 +24,11 @@ cluster_start() {
   ctld_port=$(cluster_free_port)
   slurmd_port=$(cluster_free_port)
   mkdir -p "$dir"/{state,spool,log}
-  # munged refuses a key others can read and a socket folder others cannot enter.
-  chmod 755 "$dir"
-  mkdir -m 700 "$dir/munge-key" && mkdir -m 755 "$dir/munge"
+  # munged refuses a key others can read, and a socket below any folder others cannot enter: a build tree under
+  # /root or a mktemp -d folder is such a place, so the socket gets its own folder in /tmp ($dir/munge points at it).
+  mkdir -m 700 "$dir/munge-key"
+  local sock_dir
+  sock_dir=$(mktemp -d /tmp/aacher-munge.XXXXXX) && chmod 755 "$sock_dir" && ln -sfn "$sock_dir" "$dir/munge" || return 1
   dd if=/dev/urandom of="$dir/munge-key/munge.key" bs=1024 count=1 status=none
   chmod 400 "$dir/munge-key/munge.key"
   cat > "$dir/slurm.conf" <<CONF
@@ -37,7 +39,7 @@ SlurmdPort=$slurmd_port
 SlurmUser=root
 SlurmdUser=root
 AuthType=auth/munge
-AuthInfo=socket=$dir/munge/munge.sock
+AuthInfo=socket=$sock_dir/munge.sock
 CredType=cred/munge
 StateSaveLocation=$dir/state
 SlurmdSpoolDir=$dir/spool
@@ -62,10 +64,20 @@ PartitionName=test Nodes=$node Default=YES MaxTime=INFINITE State=UP
 CONF
   export SLURM_CONF=$dir/slurm.conf
   touch "$dir/running"
-  munged --key-file="$dir/munge-key/munge.key" --socket="$dir/munge/munge.sock" --pid-file="$dir/munge/munged.pid" \
-    --log-file="$dir/log/munged.log" --seed-file="$dir/munge/munged.seed" </dev/null >>"$dir/log/daemons.out" 2>&1
-  slurmctld -f "$SLURM_CONF" </dev/null >>"$dir/log/daemons.out" 2>&1
-  slurmd -f "$SLURM_CONF" </dev/null >>"$dir/log/daemons.out" 2>&1
+  local daemon
+  for daemon in munged slurmctld slurmd; do
+    case $daemon in
+      munged) set -- munged --key-file="$dir/munge-key/munge.key" --socket="$sock_dir/munge.sock" \
+                --pid-file="$sock_dir/munged.pid" --log-file="$dir/log/munged.log" --seed-file="$sock_dir/munged.seed" ;;
+      *) set -- "$daemon" -f "$SLURM_CONF" ;;
+    esac
+    "$@" </dev/null >>"$dir/log/daemons.out" 2>&1 || {
+      echo "the test cluster's $daemon did not start; its output:" >&2
+      tail -n 20 "$dir/log/daemons.out" "$dir/log/$daemon.log" >&2 2>/dev/null
+      cluster_stop "$dir"
+      return 1
+    }
+  done
   # The watchdog holds none of the caller's output open (a test runner waits for those to close).
   local caller=$$
   (trap '' INT TERM; while kill -0 "$caller" 2>/dev/null; do sleep 1; done; cluster_stop "$dir") \
@@ -94,8 +106,10 @@ cluster_stop() {
   for _ in $(seq 50); do
     local alive=0
     for pid in "${pids[@]}"; do kill -0 "$pid" 2>/dev/null && alive=1; done
-    [ "$alive" = 0 ] && return 0
+    [ "$alive" = 0 ] && break
     sleep 0.2
   done
   for pid in "${pids[@]}"; do kill -KILL "$pid" 2>/dev/null || true; done
+  [ -L "$dir/munge" ] && rm -rf "$(readlink "$dir/munge")" "$dir/munge"
+  return 0
 }

@@ -398,8 +398,8 @@ TEST(Sweep, DryRunStartsNothing) {
   EXPECT_FALSE(fs::exists(s / "fake.log"));
 }
 
-// A second sweep on a folder another sweep holds is refused, naming the holder's pid, and starts nothing; once the
-// holder is gone the folder is free again.
+// A second sweep, local or --slurm, on a folder another sweep holds is refused, naming the holder's pid, and
+// starts nothing; once the holder is gone the folder is free again.
 TEST(Sweep, ASecondSweepOnTheSameFolderIsRefused) {
   Scratch s;
   FakeEnv env(s);
@@ -417,6 +417,16 @@ TEST(Sweep, ASecondSweepOnTheSameFolderIsRefused) {
         << e.what();
   }
   EXPECT_FALSE(fs::exists(s / "fake.log"));
+  SweepOptions slurm = options(file, 1);
+  slurm.slurm.enabled = true;
+  try {  // refused before it looks for sbatch
+    submit_slurm(slurm);
+    ADD_FAILURE() << "a Slurm submission on a held folder went on";
+  } catch (const std::runtime_error &e) {
+    EXPECT_NE(std::string(e.what()).find("is in use by another `aacher sweep` (pid 4242"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_FALSE(fs::exists(s / "out/slurm"));
   ::close(fd);
   ASSERT_EQ(run_sweep(options(file, 1)), 0);
   EXPECT_EQ(fake_log(s / "fake.log").size(), 2u);

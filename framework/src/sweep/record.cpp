@@ -1,6 +1,13 @@
 #include "sweep/record.hpp"
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
+#include <stdexcept>
 
 #include "aacher/file_io.hpp"
 #include "sweep/child.hpp"
@@ -55,5 +62,27 @@ std::map<std::string, nlohmann::json> read_run_records(const SweepPlan &plan, nl
   }
   return out;
 }
+
+FolderLock::FolderLock(const std::string &out_dir) {
+  const std::string path = (fs::path(out_dir) / "sweep.lock").string();
+  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd_ < 0) throw std::runtime_error("cannot open '" + path + "': " + std::strerror(errno));
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    const int err = errno;
+    char holder[32] = {0};
+    (void)!::pread(fd_, holder, sizeof holder - 1, 0);
+    ::close(fd_);
+    std::string pid(holder);
+    pid.erase(pid.find_last_not_of(" \n") + 1);
+    if (err != EWOULDBLOCK) throw std::runtime_error("cannot lock '" + path + "': " + std::strerror(err));
+    throw std::runtime_error("the sweep folder '" + out_dir + "' is in use by another `aacher sweep` (" +
+                             (pid.empty() ? "" : "pid " + pid + ", ") + path + "); wait for it or stop it first");
+  }
+  // The pid is only for another sweep's message; the lock holds without it.
+  const std::string pid = std::to_string(::getpid()) + "\n";
+  if (::ftruncate(fd_, 0) == 0) (void)!::pwrite(fd_, pid.data(), pid.size(), 0);
+}
+
+FolderLock::~FolderLock() { ::close(fd_); }
 
 }  // namespace aacher::host

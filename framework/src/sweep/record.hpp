@@ -1,3 +1,4 @@
+// OUT/sweep.lock: held by the process that runs or submits a sweep's runs.
 // OUT/sweep.json: the sweep and each of its runs (setting, base, seed, folder, log, overrides, action, status),
 // written by the local scheduler after every change and by each Slurm submission (with the array task of every
 // run). `aacher report` reads the settings and the reference table from it, `--status` the states and jobs.
@@ -29,5 +30,19 @@ std::map<std::string, nlohmann::json> read_run_records(const SweepPlan &plan, nl
 
 // A run folder relative to out_dir, as "dir" in sweep.json.
 std::string relative_dir(const SweepPlan &plan, const SweepRun &r);
+
+// One process at a time runs or submits a folder's runs: two would start the same runs twice, into the same run
+// folders. Holds an flock() on OUT/sweep.lock (OUT must exist), which ends with the process however it ends, so
+// a killed sweep leaves no stale lock. Throws, naming the holder's pid, when another process holds it.
+class FolderLock {
+ public:
+  explicit FolderLock(const std::string &out_dir);
+  ~FolderLock();
+  FolderLock(const FolderLock &) = delete;
+  FolderLock &operator=(const FolderLock &) = delete;
+
+ private:
+  int fd_ = -1;
+};
 
 }  // namespace aacher::host

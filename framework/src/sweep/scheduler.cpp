@@ -1,7 +1,5 @@
 // `aacher sweep`'s scheduler: the plan's runs as child processes, --jobs at a time, sweep.json kept current, a
 // live status line with an ETA, and SIGINT/SIGTERM forwarded to the runs (escalated when they outlive it).
-#include <fcntl.h>
-#include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -290,37 +288,6 @@ struct Scheduler {
     line.say(text + "\n  status of every run: " + json_path);
     return failed ? 1 : 0;
   }
-};
-
-// One local sweep per folder: two would start the same runs twice, into the same run folders. flock() is
-// released when the process ends however it ends, so a killed sweep leaves no stale lock.
-class FolderLock {
- public:
-  explicit FolderLock(const std::string &out_dir) {
-    const std::string path = (fs::path(out_dir) / "sweep.lock").string();
-    fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-    if (fd_ < 0) throw std::runtime_error("cannot open '" + path + "': " + std::strerror(errno));
-    if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
-      const int err = errno;
-      char holder[32] = {0};
-      (void)!::pread(fd_, holder, sizeof holder - 1, 0);
-      ::close(fd_);
-      std::string pid(holder);
-      pid.erase(pid.find_last_not_of(" \n") + 1);
-      if (err != EWOULDBLOCK) throw std::runtime_error("cannot lock '" + path + "': " + std::strerror(err));
-      throw std::runtime_error("the sweep folder '" + out_dir + "' is in use by another `aacher sweep` (" +
-                               (pid.empty() ? "" : "pid " + pid + ", ") + path + "); wait for it or stop it first");
-    }
-    // The pid is only for another sweep's message; the lock holds without it.
-    const std::string pid = std::to_string(::getpid()) + "\n";
-    if (::ftruncate(fd_, 0) == 0) (void)!::pwrite(fd_, pid.data(), pid.size(), 0);
-  }
-  ~FolderLock() { ::close(fd_); }
-  FolderLock(const FolderLock &) = delete;
-  FolderLock &operator=(const FolderLock &) = delete;
-
- private:
-  int fd_ = -1;
 };
 
 }  // namespace
