@@ -212,6 +212,45 @@ TEST(Report, MissingGnuplotNamesThePackage) {
   EXPECT_TRUE(fs::exists(s / "runs/summary.md"));
 }
 
+// --reach: per cell, how many seeds first reached each success rate, after how many training episodes (mean, min-max)
+// and how long; epochs (from 1) where progress.csv has no train/episode.
+TEST(Report, EpisodesToASuccessRate) {
+  Scratch s;
+  const char *push[] = {"0.1,0.6,0.95,1", "0.5,0.4,0.8,0.85", "0,0.2,0.3"};
+  for (int seed = 1; seed <= 3; ++seed) {
+    const std::string dir = s / ("runs/push/DDPG+HER/seed_" + std::to_string(seed));
+    write(dir + "/config.yaml", "env:\n  id: FetchPush\nagent:\n  id: ddpg_her\n");
+    std::string csv = "epoch,test/success_rate,train/episode,time/total_s\n", rates = push[seed - 1];
+    for (int e = 0; !rates.empty(); ++e) {
+      const size_t comma = rates.find(',');
+      csv += std::to_string(e) + "," + rates.substr(0, comma) + "," + std::to_string(1000 * (e + 1)) + "," +
+             std::to_string(10 * (e + 1)) + "\n";
+      rates = comma == std::string::npos ? "" : rates.substr(comma + 1);
+    }
+    write(dir + "/progress.csv", csv);
+  }
+  write(s / "runs/reach/A2C2/seed_1/config.yaml", "env:\n  id: FetchReach\nagent:\n  id: aacher\n");
+  write(s / "runs/reach/A2C2/seed_1/progress.csv", "epoch,test/success_rate\n0,0.25\n1,0.75\n");
+  ReportOptions o;
+  o.dir = s / "runs";
+  o.plots = false;
+  o.reach = {0.5, 0.9, 1.0};
+  ASSERT_EQ(report_quiet(run_report, o), 0);
+  const std::string md = read(s / "runs/summary.md");
+  const std::string head = "| Setting | FetchPush | FetchReach |\n|---|---|---|\n";
+  const std::vector<std::string> wants = {
+      "## First test success of 0.50 or more (seeds that got there: training episodes, mean over them (min-max), "
+      "wall time)\n\n" + head + "| A2C2 | \u2013 | 1/1: 2 epochs |\n| DDPG+HER | 2/3: 1,500 (1,000\u20132,000) "
+      "episodes, 15s | \u2013 |\n",
+      "## First test success of 0.90 or more", "| DDPG+HER | 1/3: 3,000 episodes, 30s | \u2013 |\n",
+      "| A2C2 | \u2013 | 0/1 in 2 epochs |\n| DDPG+HER | 1/3: 4,000 episodes, 40s | \u2013 |\n"};
+  for (const std::string &want : wants)
+    EXPECT_NE(md.find(want), std::string::npos) << want << "\nnot in\n" << md;
+
+  o.reach = {0};
+  EXPECT_THROW(run_report(o), ConfigError);
+}
+
 TEST(Report, BadFolders) {
   Scratch s;
   ReportOptions o;

@@ -129,6 +129,12 @@ void add_sweep_commands(CLI::App &app, Cli &c) {
   c.report->add_option("--reference", rep.reference,
                        "a reference table to show beside the cells (default: the one the sweep names)")
       ->type_name("FILE");
+  c.report->add_option("--reach", rep.reach,
+                       "success rates, comma-separated: for each, a table of the episodes and wall time to each "
+                       "cell's first test success at or above it")
+      ->delimiter(',')
+      ->type_name("RATES")
+      ->capture_default_str();
   c.report->add_flag("--no-plots", c.no_plots, "write the tables only (no gnuplot needed)");
 }
 

@@ -2,6 +2,7 @@
 #include "sweep/report.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 
@@ -147,13 +148,72 @@ std::string md_seed_table(const Table &t, const CellEpochs &at) {
   return md;
 }
 
+// 3200 -> "3,200".
+std::string thousands(double v) {
+  std::string digits = std::to_string(std::llround(v)), out;
+  for (size_t k = 0; k < digits.size(); ++k) {
+    if (k > 0 && (digits.size() - k) % 3 == 0 && digits[k - 1] != '-') out += ',';
+    out += digits[k];
+  }
+  return out;
+}
+
+// When each seed of a cell first had a test success of `rate` or more: "k/n: mean (min-max) episodes, mean wall
+// time" over the k seeds that got there (training episodes from train/episode; epochs, counted from 1, where a
+// run has no such column), or "0/n in N episodes" with N the fewest any seed ran.
+std::string md_reach_table(const Table &t, double rate) {
+  std::string md = "\n## First test success of " + fixed(rate, 2) +
+                   " or more (seeds that got there: training episodes, mean over them (min-max), wall time)\n" +
+                   md_header(t);
+  for (const std::string &setting : t.settings) {
+    md += "| " + setting + " |";
+    for (const std::string &env : t.envs) {
+      const auto g = t.groups.find({env, setting});
+      std::string cell = "\u2013";
+      if (g != t.groups.end()) {
+        bool episodes = true;
+        for (const Run *r : g->second.runs)
+          for (const auto &[e, n] : r->episodes) episodes = episodes && std::isfinite(n);
+        const auto count = [&](const Run &r, long long e) { return episodes ? r.episodes.at(e) : double(e + 1); };
+        std::vector<double> at, walls;
+        double ran = INFINITY;
+        for (const Run *r : g->second.runs) {
+          if (r->epochs.empty()) continue;
+          ran = std::min(ran, count(*r, r->epochs.rbegin()->first));
+          for (const auto &[e, v] : r->epochs)
+            if (v[0] >= rate) {  // v[0]: test/success_rate
+              at.push_back(count(*r, e));
+              walls.push_back(r->wall_s.at(e));
+              break;
+            }
+        }
+        const std::string unit = episodes ? " episodes" : " epochs";
+        const std::string of = std::to_string(at.size()) + "/" + std::to_string(g->second.runs.size());
+        if (at.empty()) {
+          if (std::isfinite(ran)) cell = of + " in " + thousands(ran) + unit;
+        } else {
+          const Stats st = stats(at);
+          cell = of + ": " + thousands(st.mean) +
+                 (at.size() > 1 ? " (" + thousands(st.min) + "\u2013" + thousands(st.max) + ")" : "") + unit;
+          if (stats(walls).n > 0) cell += ", " + duration_text(stats(walls).mean);
+        }
+      }
+      md += " " + cell + " |";
+    }
+    md += "\n";
+  }
+  return md;
+}
+
 // summary.md: a table per metric at one epoch (rows: settings, columns: envs), the reference's numbers in
-// parentheses where they belong, then the seeds and wall time per cell.
+// parentheses where they belong, then the seeds and wall time per cell, then when each cell first reached each
+// of the --reach success rates.
 void write_summary_md(const Table &t, const ReportOptions &o, const std::string &out_dir) {
   const CellEpochs at = cell_epochs(t, o.epoch);
   std::string md = md_intro(t, o, at);
   for (int m = 0; m < kMetricCount; ++m) md += md_metric_table(t, at, m);
   md += md_seed_table(t, at);
+  for (double rate : o.reach) md += md_reach_table(t, rate);
   write_file_atomic((fs::path(out_dir) / "summary.md").string(), md);
 }
 
@@ -163,6 +223,8 @@ int run_report(const ReportOptions &o) {
   if (o.dir.empty()) throw ConfigError("report: give a run or sweep folder");
   if (!fs::is_directory(o.dir)) throw ConfigError("report: '" + o.dir + "' is not a folder");
   if (o.epoch < -1) throw ConfigError("--epoch " + std::to_string(o.epoch) + ": expected an epoch >= 0");
+  for (double rate : o.reach)
+    if (!(rate > 0 && rate <= 1)) throw ConfigError("--reach " + format_value(rate) + ": expected a success rate in (0, 1]");
   const std::string out_dir = o.out_dir.empty() ? o.dir : o.out_dir;
   Table table = collect(o.dir, o.reference);
   aggregate(table);

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "common/text.hpp"
 
@@ -14,6 +15,7 @@ struct ReportOptions {
   std::string out_dir;    // "": dir
   bool plots = true;      // false: tables only (no gnuplot needed)
   std::string reference;  // a reference table to show beside the cells; "": the one the sweeps name, if any
+  std::vector<double> reach = {0.5, 0.9};  // a table per rate: each cell's first epoch at that test success or more
 };
 
 // Returns the exit code (0). Throws ConfigError for a bad folder, epoch or reference table, std::runtime_error

@@ -100,7 +100,7 @@ void read_progress(const fs::path &csv_path, Run &r) {
     const auto it = std::find(t.header.begin(), t.header.end(), name);
     return it == t.header.end() ? -1 : long(it - t.header.begin());
   };
-  const long epoch_col = column("epoch"), time_col = column("time/total_s");
+  const long epoch_col = column("epoch"), time_col = column("time/total_s"), episode_col = column("train/episode");
   long cols[kMetricCount];
   for (int m = 0; m < kMetricCount; ++m) cols[m] = column(kMetrics[m].column);
   if (!t.rows.empty() && std::all_of(cols, cols + kMetricCount, [](long c) { return c < 0; }))
@@ -114,6 +114,7 @@ void read_progress(const fs::path &csv_path, Run &r) {
     auto &values = r.epochs[std::llround(e)];
     for (int m = 0; m < kMetricCount; ++m) values[size_t(m)] = field(cols[m]);
     r.wall_s[std::llround(e)] = field(time_col);
+    r.episodes[std::llround(e)] = field(episode_col);
   }
 }
 

@@ -30,6 +30,7 @@ struct Run {
   YAML::Node config;                                             // its config.yaml (null when it has none)
   std::map<long long, std::array<double, kMetricCount>> epochs;  // epoch -> metric values (nan when missing)
   std::map<long long, double> wall_s;                            // epoch -> time/total_s (nan when missing)
+  std::map<long long, double> episodes;                          // epoch -> train/episode (nan when missing)
 };
 
 struct Stats {

@@ -1,0 +1,17 @@
+# AuboReach with random goals (start and goal uniform in the joint range: the harder variant), DDPG+HER against
+# A10C10 and A20C20 at the paper's budget (25 epochs x 15 cycles x 2 episodes), under the authors' code's settings
+# as its own base (configs/aubo_reach_ddpg_her_authors.yaml: no LayerNorm, 2 x 128, 15 batches per cycle, polyak
+# 0.95, 20 test episodes per epoch). The same seeds for every setting.
+#
+#   aacher sweep configs/sweeps/aubo_reach_random.yaml --jobs 2 [--seeds 3] [--dry-run]
+#   aacher report runs/sweeps/aubo_reach_random
+name: aubo_reach_random
+out_dir: runs/sweeps/aubo_reach_random
+bases:
+  - {config: ../aubo_reach_ddpg_her_authors.yaml, name: aubo_reach}
+set: {env.id: AuboReach, train.agent_threads: 1, train.rollout_threads: 1}  # one core per run: run --jobs N at once
+settings:
+  DDPG+HER: {agent.id: ddpg_her}
+  A10C10: {agent.id: aacher, agent.ensemble: A10C10}
+  A20C20: {agent.id: aacher, agent.ensemble: A20C20}
+seeds: 3
