@@ -103,13 +103,14 @@ cluster_stop() {
   for f in "$dir/slurmd.pid" "$dir/slurmctld.pid" "$dir/munge/munged.pid"; do
     [ -f "$f" ] && pid=$(cat "$f") && kill "$pid" 2>/dev/null && pids+=("$pid")
   done
+  local alive=1
   for _ in $(seq 50); do
-    local alive=0
+    alive=0
     for pid in "${pids[@]}"; do kill -0 "$pid" 2>/dev/null && alive=1; done
     [ "$alive" = 0 ] && break
     sleep 0.2
   done
-  for pid in "${pids[@]}"; do kill -KILL "$pid" 2>/dev/null || true; done
+  [ "$alive" = 0 ] || for pid in "${pids[@]}"; do kill -KILL "$pid" 2>/dev/null || true; done
   [ -L "$dir/munge" ] && rm -rf "$(readlink "$dir/munge")" "$dir/munge"
   return 0
 }
