@@ -213,8 +213,8 @@ TEST(Report, MissingGnuplotNamesThePackage) {
 }
 
 // --reach: per cell, how many seeds first reached each success rate, after how many training episodes (mean, min-max)
-// and how long; epochs (from 1) where progress.csv has no train/episode.
-TEST(Report, EpisodesToASuccessRate) {
+// and how long; epochs (from 1) where progress.csv has no train/episode. --window: success over a span of epochs.
+TEST(Report, EpisodesToASuccessRateAndWindow) {
   Scratch s;
   const char *push[] = {"0.1,0.6,0.95,1", "0.5,0.4,0.8,0.85", "0,0.2,0.3"};
   for (int seed = 1; seed <= 3; ++seed) {
@@ -247,6 +247,21 @@ TEST(Report, EpisodesToASuccessRate) {
   for (const std::string &want : wants)
     EXPECT_NE(md.find(want), std::string::npos) << want << "\nnot in\n" << md;
 
+  // --window: each seed's mean over the epochs, then over seeds; a seed without every epoch is left out, and said.
+  o.window = "0-1";
+  ASSERT_EQ(report_quiet(run_report, o), 0);
+  const std::string w = read(s / "runs/summary.md");
+  const std::string table = "## Test success averaged over epochs 0-1 (per seed, then over seeds: mean \u00b1 standard "
+                            "error (the seeds' min-max))\n\n" + head + "| A2C2 | \u2013 | 0.500 |\n| DDPG+HER | 0.300 "
+                            "\u00b1 0.104 (0.10\u20130.45) | \u2013 |\n";
+  EXPECT_NE(w.find(table), std::string::npos) << table << "\nnot in\n" << w;
+  o.window = "2-3";
+  ASSERT_EQ(report_quiet(run_report, o), 0);
+  EXPECT_NE(read(s / "runs/summary.md").find(", 2/3 seeds | \u2013 |"), std::string::npos);
+  o.window = "3-2";
+  EXPECT_THROW(run_report(o), ConfigError);
+
+  o.window.clear();
   o.reach = {0};
   EXPECT_THROW(run_report(o), ConfigError);
 }

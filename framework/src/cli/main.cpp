@@ -135,6 +135,9 @@ void add_sweep_commands(CLI::App &app, Cli &c) {
       ->delimiter(',')
       ->type_name("RATES")
       ->capture_default_str();
+  c.report->add_option("--window", rep.window,
+                       "also a table of test success averaged over these epochs (from 0) of each seed, e.g. 15-24")
+      ->type_name("FIRST-LAST");
   c.report->add_flag("--no-plots", c.no_plots, "write the tables only (no gnuplot needed)");
 }
 

@@ -205,14 +205,77 @@ std::string md_reach_table(const Table &t, double rate) {
   return md;
 }
 
+// Test success averaged over the epochs first..last of each seed that has them all, then over those seeds:
+// "mean ± standard error (min-max of the seeds' means)", and "k/n seeds" where some seed lacks an epoch.
+std::string md_window_table(const Table &t, long long first, long long last) {
+  std::string md = "\n## Test success averaged over epochs " + std::to_string(first) + "-" + std::to_string(last) +
+                   " (per seed, then over seeds: mean \u00b1 standard error (the seeds' min-max))\n" + md_header(t);
+  for (const std::string &setting : t.settings) {
+    md += "| " + setting + " |";
+    for (const std::string &env : t.envs) {
+      const auto g = t.groups.find({env, setting});
+      std::string cell = "\u2013";
+      if (g != t.groups.end()) {
+        std::vector<double> means;
+        for (const Run *r : g->second.runs) {
+          double sum = 0;
+          bool all = true;
+          for (long long e = first; e <= last && all; ++e) {
+            const auto row = r->epochs.find(e);
+            all = row != r->epochs.end() && std::isfinite(row->second[0]);  // [0]: test/success_rate
+            if (all) sum += row->second[0];
+          }
+          if (all) means.push_back(sum / double(last - first + 1));
+        }
+        const Stats st = stats(means);
+        if (st.n > 0) {
+          cell = fixed(st.mean, 3) + (st.n >= 2 ? " \u00b1 " + fixed(st.stderr_, 3) + " (" + fixed(st.min, 2) + "\u2013" +
+                                                  fixed(st.max, 2) + ")"
+                                                : "");
+          if (st.n < g->second.runs.size())
+            cell += ", " + std::to_string(st.n) + "/" + std::to_string(g->second.runs.size()) + " seeds";
+        }
+      }
+      md += " " + cell + " |";
+    }
+    md += "\n";
+  }
+  return md;
+}
+
+// "15-24" -> {15, 24}.
+std::pair<long long, long long> parse_window(const std::string &text) {
+  const size_t dash = text.find('-');
+  long long first = -1, last = -1;
+  try {
+    size_t used = 0;
+    if (dash != std::string::npos && dash > 0) {
+      first = std::stoll(text.substr(0, dash), &used);
+      if (used != dash) first = -1;
+      last = std::stoll(text.substr(dash + 1), &used);
+      if (used != text.size() - dash - 1) last = -1;
+    }
+  } catch (const std::exception &) {
+    first = -1;
+  }
+  if (first < 0 || last < first)
+    throw ConfigError("--window '" + text + "': expected FIRST-LAST, two epochs counted from 0 with FIRST <= LAST, "
+                      "e.g. 15-24");
+  return {first, last};
+}
+
 // summary.md: a table per metric at one epoch (rows: settings, columns: envs), the reference's numbers in
-// parentheses where they belong, then the seeds and wall time per cell, then when each cell first reached each
-// of the --reach success rates.
+// parentheses where they belong, then the seeds and wall time per cell, test success over the --window epochs,
+// and when each cell first reached each of the --reach success rates.
 void write_summary_md(const Table &t, const ReportOptions &o, const std::string &out_dir) {
   const CellEpochs at = cell_epochs(t, o.epoch);
   std::string md = md_intro(t, o, at);
   for (int m = 0; m < kMetricCount; ++m) md += md_metric_table(t, at, m);
   md += md_seed_table(t, at);
+  if (!o.window.empty()) {
+    const auto [first, last] = parse_window(o.window);
+    md += md_window_table(t, first, last);
+  }
   for (double rate : o.reach) md += md_reach_table(t, rate);
   write_file_atomic((fs::path(out_dir) / "summary.md").string(), md);
 }
@@ -225,6 +288,7 @@ int run_report(const ReportOptions &o) {
   if (o.epoch < -1) throw ConfigError("--epoch " + std::to_string(o.epoch) + ": expected an epoch >= 0");
   for (double rate : o.reach)
     if (!(rate > 0 && rate <= 1)) throw ConfigError("--reach " + format_value(rate) + ": expected a success rate in (0, 1]");
+  if (!o.window.empty()) parse_window(o.window);  // a bad window fails before anything is written
   const std::string out_dir = o.out_dir.empty() ? o.dir : o.out_dir;
   Table table = collect(o.dir, o.reference);
   aggregate(table);
