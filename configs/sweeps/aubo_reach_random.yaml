@@ -14,4 +14,9 @@ settings:
   DDPG+HER: {agent.id: ddpg_her}
   A10C10: {agent.id: aacher, agent.ensemble: A10C10}
   A20C20: {agent.id: aacher, agent.ensemble: A20C20}
-seeds: 3
+  # Controls. DDPG+HER with A10C10's gradient work: 10 x the batches per cycle (one network pair, 150 updates).
+  DDPG+HER-x10: {agent.id: ddpg_her, train.batches_per_cycle: 150}
+  # One ensemble at a time: ten critics behind one actor, ten actors before one critic.
+  A1C10: {agent.id: aacher, agent.ensemble: A1C10}
+  A10C1: {agent.id: aacher, agent.ensemble: A10C1}
+seeds: 5
