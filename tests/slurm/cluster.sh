@@ -18,6 +18,18 @@ cluster_free_port() {
   return 1
 }
 
+# cluster_daemon DIR NAME ARGS...: starts a daemon (it forks itself away); if it fails, says so with its output
+# and stops what was started.
+cluster_daemon() {
+  local dir=$1 name=$2
+  shift
+  "$@" </dev/null >>"$dir/log/daemons.out" 2>&1 && return 0
+  echo "the test cluster's $name did not start; its output:" >&2
+  tail -n 20 "$dir/log/daemons.out" "$dir/log/$name.log" >&2 2>/dev/null
+  cluster_stop "$dir"
+  return 1
+}
+
 cluster_start() {
   local dir=$1 node ctld_port slurmd_port
   node=$(hostname -s)
@@ -64,20 +76,9 @@ PartitionName=test Nodes=$node Default=YES MaxTime=INFINITE State=UP
 CONF
   export SLURM_CONF=$dir/slurm.conf
   touch "$dir/running"
-  local daemon
-  for daemon in munged slurmctld slurmd; do
-    case $daemon in
-      munged) set -- munged --key-file="$dir/munge-key/munge.key" --socket="$sock_dir/munge.sock" \
-                --pid-file="$sock_dir/munged.pid" --log-file="$dir/log/munged.log" --seed-file="$sock_dir/munged.seed" ;;
-      *) set -- "$daemon" -f "$SLURM_CONF" ;;
-    esac
-    "$@" </dev/null >>"$dir/log/daemons.out" 2>&1 || {
-      echo "the test cluster's $daemon did not start; its output:" >&2
-      tail -n 20 "$dir/log/daemons.out" "$dir/log/$daemon.log" >&2 2>/dev/null
-      cluster_stop "$dir"
-      return 1
-    }
-  done
+  cluster_daemon "$dir" munged --key-file="$dir/munge-key/munge.key" --socket="$sock_dir/munge.sock" \
+    --pid-file="$sock_dir/munged.pid" --log-file="$dir/log/munged.log" --seed-file="$sock_dir/munged.seed" &&
+    cluster_daemon "$dir" slurmctld -f "$SLURM_CONF" && cluster_daemon "$dir" slurmd -f "$SLURM_CONF" || return 1
   # The watchdog holds none of the caller's output open (a test runner waits for those to close).
   local caller=$$
   (trap '' INT TERM; while kill -0 "$caller" 2>/dev/null; do sleep 1; done; cluster_stop "$dir") \

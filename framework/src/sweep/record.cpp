@@ -64,6 +64,9 @@ std::map<std::string, nlohmann::json> read_run_records(const SweepPlan &plan, nl
 }
 
 FolderLock::FolderLock(const std::string &out_dir) {
+  std::error_code ec;
+  fs::create_directories(out_dir, ec);
+  if (ec) throw std::runtime_error("cannot create the sweep folder '" + out_dir + "': " + ec.message());
   const std::string path = (fs::path(out_dir) / "sweep.lock").string();
   fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
   if (fd_ < 0) throw std::runtime_error("cannot open '" + path + "': " + std::strerror(errno));

@@ -32,7 +32,7 @@ std::map<std::string, nlohmann::json> read_run_records(const SweepPlan &plan, nl
 std::string relative_dir(const SweepPlan &plan, const SweepRun &r);
 
 // One process at a time runs or submits a folder's runs: two would start the same runs twice, into the same run
-// folders. Holds an flock() on OUT/sweep.lock (OUT must exist), which ends with the process however it ends, so
+// folders. Creates OUT, then holds an flock() on OUT/sweep.lock, which ends with the process however it ends, so
 // a killed sweep leaves no stale lock. Throws, naming the holder's pid, when another process holds it.
 class FolderLock {
  public:

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
+#include <utility>
 
 #include "aacher/file_io.hpp"
 #include "common/config_error.hpp"
@@ -89,6 +91,23 @@ std::string md_header(const Table &t) {
   return h + "\n" + rule + "\n";
 }
 
+// The rows of a table (settings x envs): each cell `cell(key, group)` where the cell has runs, else "\u2013".
+template <class Cell>
+std::string md_rows(const Table &t, const Cell &cell) {
+  std::string md;
+  for (const std::string &setting : t.settings) {
+    md += "| " + setting + " |";
+    for (const std::string &env : t.envs) {
+      const auto g = t.groups.find({env, setting});
+      md += ' ';  // (appended piecewise: GCC 12 warns falsely with -Wrestrict on " " + string)
+      md += g == t.groups.end() ? std::string("\u2013") : cell(g->first, g->second);
+      md += " |";
+    }
+    md += "\n";
+  }
+  return md;
+}
+
 // The reference's number for a cell, when the cell is at its epoch and every run of it has its budget.
 const std::string *reference_value(const Table &t, const Group *g, long long epoch, const std::string &setting,
                                    int metric, const std::string &env) {
@@ -99,53 +118,34 @@ const std::string *reference_value(const Table &t, const Group *g, long long epo
 }
 
 std::string md_metric_table(const Table &t, const CellEpochs &at, int m) {
-  std::string md = "\n## " + std::string(kMetrics[m].title) + " (" + kMetrics[m].column + ")\n" + md_header(t);
-  for (const std::string &setting : t.settings) {
-    md += "| " + setting + " |";
-    for (const std::string &env : t.envs) {
-      const auto g = t.groups.find({env, setting});
-      std::string cell = "\u2013";
-      const Group *group = g == t.groups.end() ? nullptr : &g->second;
-      const long long e = group ? at.at.at(g->first) : -1;
-      if (group) {
-        const auto st = group->epochs.find(e);
-        if (st != group->epochs.end() && st->second[size_t(m)].n > 0) {
-          const Stats &s = st->second[size_t(m)];
-          cell = fixed(s.mean, kMetrics[m].decimals);
-          if (s.n >= 2) cell += " \u00b1 " + fixed(s.stderr_, kMetrics[m].decimals);
-          if (e != at.main) cell += " @" + std::to_string(e);
-        }
-      }
-      if (const std::string *p = reference_value(t, group, e, setting, m, env)) cell += " (" + *p + ")";
-      md += " " + cell + " |";
-    }
-    md += "\n";
-  }
-  return md;
+  return "\n## " + std::string(kMetrics[m].title) + " (" + kMetrics[m].column + ")\n" + md_header(t) +
+         md_rows(t, [&](const GroupKey &key, const Group &group) {
+           const long long e = at.at.at(key);
+           std::string cell = "\u2013";
+           const auto st = group.epochs.find(e);
+           if (st != group.epochs.end() && st->second[size_t(m)].n > 0) {
+             const Stats &s = st->second[size_t(m)];
+             cell = fixed(s.mean, kMetrics[m].decimals);
+             if (s.n >= 2) cell += " \u00b1 " + fixed(s.stderr_, kMetrics[m].decimals);
+             if (e != at.main) cell += " @" + std::to_string(e);
+           }
+           if (const std::string *p = reference_value(t, &group, e, key.second, m, key.first)) cell += " (" + *p + ")";
+           return cell;
+         });
 }
 
 std::string md_seed_table(const Table &t, const CellEpochs &at) {
-  std::string md = "\n## Seeds and mean wall time per run (to the cell's epoch)\n" + md_header(t);
-  for (const std::string &setting : t.settings) {
-    md += "| " + setting + " |";
-    for (const std::string &env : t.envs) {
-      const auto g = t.groups.find({env, setting});
-      std::string cell = "\u2013";
-      if (g != t.groups.end()) {
-        const long long e = at.at.at(g->first);
-        const auto n = g->second.runs_at.find(e);
-        // The seeds' time to the cell's epoch, so a run still going does not pull the mean down.
-        std::vector<double> walls;
-        for (const Run *r : g->second.runs)
-          if (const auto w = r->wall_s.find(e); w != r->wall_s.end()) walls.push_back(w->second);
-        const size_t seeds = n == g->second.runs_at.end() ? 0 : n->second;
-        cell = std::to_string(seeds) + (seeds == 1 ? " seed, " : " seeds, ") + duration_text(stats(walls).mean);
-      }
-      md += " " + cell + " |";
-    }
-    md += "\n";
-  }
-  return md;
+  return "\n## Seeds and mean wall time per run (to the cell's epoch)\n" + md_header(t) +
+         md_rows(t, [&](const GroupKey &key, const Group &group) {
+           const long long e = at.at.at(key);
+           const auto n = group.runs_at.find(e);
+           // The seeds' time to the cell's epoch, so a run still going does not pull the mean down.
+           std::vector<double> walls;
+           for (const Run *r : group.runs)
+             if (const auto w = r->wall_s.find(e); w != r->wall_s.end()) walls.push_back(w->second);
+           const size_t seeds = n == group.runs_at.end() ? 0 : n->second;
+           return std::to_string(seeds) + (seeds == 1 ? " seed, " : " seeds, ") + duration_text(stats(walls).mean);
+         });
 }
 
 // 3200 -> "3,200".
@@ -162,85 +162,61 @@ std::string thousands(double v) {
 // time" over the k seeds that got there (training episodes from train/episode; epochs, counted from 1, where a
 // run has no such column), or "0/n in N episodes" with N the fewest any seed ran.
 std::string md_reach_table(const Table &t, double rate) {
-  std::string md = "\n## First test success of " + fixed(rate, 2) +
-                   " or more (seeds that got there: training episodes, mean over them (min-max), wall time)\n" +
-                   md_header(t);
-  for (const std::string &setting : t.settings) {
-    md += "| " + setting + " |";
-    for (const std::string &env : t.envs) {
-      const auto g = t.groups.find({env, setting});
-      std::string cell = "\u2013";
-      if (g != t.groups.end()) {
-        bool episodes = true;
-        for (const Run *r : g->second.runs)
-          for (const auto &[e, n] : r->episodes) episodes = episodes && std::isfinite(n);
-        const auto count = [&](const Run &r, long long e) { return episodes ? r.episodes.at(e) : double(e + 1); };
-        std::vector<double> at, walls;
-        double ran = INFINITY;
-        for (const Run *r : g->second.runs) {
-          if (r->epochs.empty()) continue;
-          ran = std::min(ran, count(*r, r->epochs.rbegin()->first));
-          for (const auto &[e, v] : r->epochs)
-            if (v[0] >= rate) {  // v[0]: test/success_rate
-              at.push_back(count(*r, e));
-              walls.push_back(r->wall_s.at(e));
-              break;
-            }
-        }
-        const std::string unit = episodes ? " episodes" : " epochs";
-        const std::string of = std::to_string(at.size()) + "/" + std::to_string(g->second.runs.size());
-        if (at.empty()) {
-          if (std::isfinite(ran)) cell = of + " in " + thousands(ran) + unit;
-        } else {
-          const Stats st = stats(at);
-          cell = of + ": " + thousands(st.mean) +
-                 (at.size() > 1 ? " (" + thousands(st.min) + "\u2013" + thousands(st.max) + ")" : "") + unit;
-          if (stats(walls).n > 0) cell += ", " + duration_text(stats(walls).mean);
-        }
-      }
-      md += " " + cell + " |";
-    }
-    md += "\n";
-  }
-  return md;
+  return "\n## First test success of " + fixed(rate, 2) +
+         " or more (seeds that got there: training episodes, mean over them (min-max), wall time)\n" + md_header(t) +
+         md_rows(t, [&](const GroupKey &, const Group &group) {
+           bool episodes = true;
+           for (const Run *r : group.runs)
+             for (const auto &[e, n] : r->episodes) episodes = episodes && std::isfinite(n);
+           const auto count = [&](const Run &r, long long e) { return episodes ? r.episodes.at(e) : double(e + 1); };
+           std::vector<double> at, walls;
+           double ran = INFINITY;
+           for (const Run *r : group.runs) {
+             if (r->epochs.empty()) continue;
+             ran = std::min(ran, count(*r, r->epochs.rbegin()->first));
+             for (const auto &[e, v] : r->epochs)
+               if (v[0] >= rate) {  // v[0]: test/success_rate
+                 at.push_back(count(*r, e));
+                 walls.push_back(r->wall_s.at(e));
+                 break;
+               }
+           }
+           const std::string unit = episodes ? " episodes" : " epochs";
+           const std::string of = std::to_string(at.size()) + "/" + std::to_string(group.runs.size());
+           if (at.empty()) return std::isfinite(ran) ? of + " in " + thousands(ran) + unit : std::string("\u2013");
+           const Stats st = stats(at), wall = stats(walls);
+           return of + ": " + thousands(st.mean) +
+                  (at.size() > 1 ? " (" + thousands(st.min) + "\u2013" + thousands(st.max) + ")" : "") + unit +
+                  (wall.n > 0 ? ", " + duration_text(wall.mean) : "");
+         });
 }
 
 // Test success averaged over the epochs first..last of each seed that has them all, then over those seeds:
 // "mean ± standard error (min-max of the seeds' means)", and "k/n seeds" where some seed lacks an epoch.
 std::string md_window_table(const Table &t, long long first, long long last) {
-  std::string md = "\n## Test success averaged over epochs " + std::to_string(first) + "-" + std::to_string(last) +
-                   " (per seed, then over seeds: mean \u00b1 standard error (the seeds' min-max))\n" + md_header(t);
-  for (const std::string &setting : t.settings) {
-    md += "| " + setting + " |";
-    for (const std::string &env : t.envs) {
-      const auto g = t.groups.find({env, setting});
-      std::string cell = "\u2013";
-      if (g != t.groups.end()) {
-        std::vector<double> means;
-        for (const Run *r : g->second.runs) {
-          double sum = 0;
-          bool all = true;
-          for (long long e = first; e <= last && all; ++e) {
-            const auto row = r->epochs.find(e);
-            all = row != r->epochs.end() && std::isfinite(row->second[0]);  // [0]: test/success_rate
-            if (all) sum += row->second[0];
-          }
-          if (all) means.push_back(sum / double(last - first + 1));
-        }
-        const Stats st = stats(means);
-        if (st.n > 0) {
-          cell = fixed(st.mean, 3) + (st.n >= 2 ? " \u00b1 " + fixed(st.stderr_, 3) + " (" + fixed(st.min, 2) + "\u2013" +
-                                                  fixed(st.max, 2) + ")"
-                                                : "");
-          if (st.n < g->second.runs.size())
-            cell += ", " + std::to_string(st.n) + "/" + std::to_string(g->second.runs.size()) + " seeds";
-        }
-      }
-      md += " " + cell + " |";
-    }
-    md += "\n";
-  }
-  return md;
+  return "\n## Test success averaged over epochs " + std::to_string(first) + "-" + std::to_string(last) +
+         " (per seed, then over seeds: mean \u00b1 standard error (the seeds' min-max))\n" + md_header(t) +
+         md_rows(t, [&](const GroupKey &, const Group &group) {
+           std::vector<double> means;
+           for (const Run *r : group.runs) {
+             double sum = 0;
+             bool all = true;
+             for (long long e = first; e <= last && all; ++e) {
+               const auto row = r->epochs.find(e);
+               all = row != r->epochs.end() && std::isfinite(row->second[0]);  // [0]: test/success_rate
+               if (all) sum += row->second[0];
+             }
+             if (all) means.push_back(sum / double(last - first + 1));
+           }
+           const Stats st = stats(means);
+           if (st.n == 0) return std::string("\u2013");
+           std::string cell = fixed(st.mean, 3);
+           if (st.n >= 2)
+             cell += " \u00b1 " + fixed(st.stderr_, 3) + " (" + fixed(st.min, 2) + "\u2013" + fixed(st.max, 2) + ")";
+           if (st.n < group.runs.size())
+             cell += ", " + std::to_string(st.n) + "/" + std::to_string(group.runs.size()) + " seeds";
+           return cell;
+         });
 }
 
 // "15-24" -> {15, 24}.
@@ -267,15 +243,13 @@ std::pair<long long, long long> parse_window(const std::string &text) {
 // summary.md: a table per metric at one epoch (rows: settings, columns: envs), the reference's numbers in
 // parentheses where they belong, then the seeds and wall time per cell, test success over the --window epochs,
 // and when each cell first reached each of the --reach success rates.
-void write_summary_md(const Table &t, const ReportOptions &o, const std::string &out_dir) {
+void write_summary_md(const Table &t, const ReportOptions &o, const std::optional<std::pair<long long, long long>> &window,
+                      const std::string &out_dir) {
   const CellEpochs at = cell_epochs(t, o.epoch);
   std::string md = md_intro(t, o, at);
   for (int m = 0; m < kMetricCount; ++m) md += md_metric_table(t, at, m);
   md += md_seed_table(t, at);
-  if (!o.window.empty()) {
-    const auto [first, last] = parse_window(o.window);
-    md += md_window_table(t, first, last);
-  }
+  if (window) md += md_window_table(t, window->first, window->second);
   for (double rate : o.reach) md += md_reach_table(t, rate);
   write_file_atomic((fs::path(out_dir) / "summary.md").string(), md);
 }
@@ -288,7 +262,8 @@ int run_report(const ReportOptions &o) {
   if (o.epoch < -1) throw ConfigError("--epoch " + std::to_string(o.epoch) + ": expected an epoch >= 0");
   for (double rate : o.reach)
     if (!(rate > 0 && rate <= 1)) throw ConfigError("--reach " + format_value(rate) + ": expected a success rate in (0, 1]");
-  if (!o.window.empty()) parse_window(o.window);  // a bad window fails before anything is written
+  std::optional<std::pair<long long, long long>> window;  // a bad one fails before anything is written
+  if (!o.window.empty()) window = parse_window(o.window);
   const std::string out_dir = o.out_dir.empty() ? o.dir : o.out_dir;
   Table table = collect(o.dir, o.reference);
   aggregate(table);
@@ -296,7 +271,7 @@ int run_report(const ReportOptions &o) {
   fs::create_directories(out_dir, ec);
   if (ec) throw std::runtime_error("cannot create '" + out_dir + "': " + ec.message());
   write_summary_csv(table, out_dir);
-  write_summary_md(table, o, out_dir);
+  write_summary_md(table, o, window, out_dir);
   std::printf("report: %zu runs in %zu groups -> %s, %s\n", table.runs.size(), table.groups.size(),
               (fs::path(out_dir) / "summary.csv").c_str(), (fs::path(out_dir) / "summary.md").c_str());
   if (o.plots) write_plots(table, out_dir);

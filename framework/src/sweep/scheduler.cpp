@@ -320,9 +320,6 @@ int run_sweep(const SweepOptions &o) {
     return 0;
   }
   sch.line.say(intro);
-  std::error_code ec;
-  fs::create_directories(plan.out_dir, ec);
-  if (ec) throw std::runtime_error("cannot create the sweep folder '" + plan.out_dir + "': " + ec.message());
   const FolderLock lock(plan.out_dir);
   sch.json_path = sweep_json_path(plan);
   sch.save();

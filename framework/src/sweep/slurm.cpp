@@ -213,12 +213,7 @@ int submit_slurm(const SweepOptions &o) {
   const std::string binary = aacher_executable(o.aacher_binary);
   // A local sweep on the folder would start the runs this submits; the lock is held until sbatch has them.
   std::optional<FolderLock> lock;
-  if (!o.dry_run) {
-    std::error_code ec;
-    fs::create_directories(plan.out_dir, ec);
-    if (ec) throw std::runtime_error("cannot create the sweep folder '" + plan.out_dir + "': " + ec.message());
-    lock.emplace(plan.out_dir);
-  }
+  if (!o.dry_run) lock.emplace(plan.out_dir);
   nlohmann::json earlier;
   std::map<std::string, nlohmann::json> records = read_run_records(plan, &earlier);
 
