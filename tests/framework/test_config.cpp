@@ -260,6 +260,25 @@ TEST(ConfigPlugins, IdOfferedTwiceNeedsPlugin) {
             FW_GOOD_COPY);
 }
 
+// Two copies of one plugin file in two folders (an installed tree beside a build tree): the names match, so the
+// hint offers the files, and a file path picks one.
+TEST(ConfigPlugins, SameNamedCopiesAreToldApartByPath) {
+  const std::filesystem::path dir = std::filesystem::path(FW_TMP_DIR) / "same_named_copy";
+  std::filesystem::create_directories(dir);
+  const std::string copy = (dir / std::filesystem::path(FW_GOOD).filename()).string();
+  std::filesystem::copy_file(FW_GOOD, copy, std::filesystem::copy_options::overwrite_existing);
+  PluginHost ph;
+  ph.load_all({FW_GOOD, copy});
+  const std::string agent = std::string("agent:\n  id: TestAgent\n  plugin: ") + FW_GOOD + "\n";
+  EXPECT_THAT(error_of(ph, "env:\n  id: TestGoal\n" + agent),
+              HasSubstr("\nadd 'plugin: <file>' to the env section to choose one (" + std::string(FW_GOOD) + " or " +
+                        copy + ")"));
+  EXPECT_EQ(resolve_config({"env:\n  id: TestGoal\n  plugin: " + copy + "\n" + agent, "exp.yaml", "runs/exp", ""}, {},
+                           ph, train_schema())
+                .env.library->path,
+            copy);
+}
+
 TEST(ConfigPlugins, UnknownPluginName) {
   PluginHost ph;
   ph.load_all({FW_GOOD, FW_GOOD_COPY, FW_WRONG_ABI});

@@ -178,6 +178,15 @@ TEST(Report, AggregatesTablesAndPlots) {
   ASSERT_EQ(report_quiet(run_report, o), 0);
   EXPECT_NE(read(s / "epoch3/summary.md").find("| A10C10 | 2 seeds, 40s | 3 seeds, 40s |"), std::string::npos);
 
+  // --epoch 4, which no run reached: how far the seeds got instead of a wall time.
+  o.epoch = 4;
+  o.out_dir = s / "epoch4";
+  ASSERT_EQ(report_quiet(run_report, o), 0);
+  EXPECT_NE(read(s / "epoch4/summary.md")
+                .find("| A10C10 | 0 of 3 seeds (the furthest at epoch 3) | 0 of 3 seeds (the furthest at epoch 3) |"),
+            std::string::npos)
+      << read(s / "epoch4/summary.md");
+
   // A reference for another budget: the same cells, no numbers.
   o.reference = test_reference(s, "train.epochs: 5");
   o.out_dir = s / "budget";

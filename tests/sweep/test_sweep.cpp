@@ -166,6 +166,14 @@ TEST(LoadSweep, BadInputNamesFileAndField) {
 // The sweep files shipped in configs/sweeps/ load (paper_table1's base configs may not all be written yet).
 TEST(LoadSweep, RepoSweepFiles) {
   const fs::path dir = fs::path(AACHER_SOURCE_DIR) / "configs/sweeps";
+  size_t files = 0;
+  for (const auto &f : fs::directory_iterator(dir))
+    if (f.path().extension() == ".yaml") {
+      SCOPED_TRACE(f.path().string());
+      EXPECT_FALSE(load_sweep(f.path().string()).runs.empty());
+      ++files;
+    }
+  EXPECT_GE(files, 7u);
   const SweepPlan adcp = load_sweep((dir / "aubo_reach_adcp.yaml").string());
   EXPECT_EQ(adcp.settings, (std::vector<std::string>{"DDPG+HER", "A1C3", "A3C1", "A3C3", "A5C5", "A10C10", "A20C20"}));
   EXPECT_EQ(adcp.runs.size(), 7u * 20u);

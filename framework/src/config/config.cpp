@@ -86,14 +86,18 @@ const Library &library_by_id(const YAML::Node &id, const std::string &section, c
     if (std::strcmp(PluginHost::find_in(*l, name)->kind, kind) == 0) offering.push_back(l);
   if (offering.size() > 1) {
     std::string list;
-    std::vector<std::string> names;
+    std::vector<std::string> names, paths;
     for (const Library *l : offering) {
       list += "\n  " + plugin_name(l->path) + " (" + l->path + ")";
       names.push_back(plugin_name(l->path));
+      paths.push_back(l->path);
     }
+    // Two copies of one plugin (an install beside a build tree) share a name: only their paths tell them apart.
+    const bool unique = std::set<std::string>(names.begin(), names.end()).size() == names.size();
     throw ConfigError(origin.where(section, "id", id) + ": " + kind + " id '" + name + "' is offered by " +
-                      std::to_string(offering.size()) + " plugins:" + list + "\nadd 'plugin: <name>' to the " +
-                      section + " section to choose one (" + join(names, " or ") + ")");
+                      std::to_string(offering.size()) + " plugins:" + list + "\nadd 'plugin: " +
+                      (unique ? "<name>" : "<file>") + "' to the " + section + " section to choose one (" +
+                      join(unique ? names : paths, " or ") + ")");
   }
   const DescriptorRef *r = plugins.find(name);
   if (!r) {
