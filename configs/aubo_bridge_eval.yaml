@@ -22,6 +22,7 @@ agent:
   id: aacher
   ensemble: A2C2
   max_u: 1.7
+  layernorm: false  # as configs/aubo_reach_*.yaml (docs/results.md, "LayerNorm on AuboReach")
 train:
   episodes_per_cycle: 1   # one arm: one episode at a time (the bridge refuses a second instance)
   test_episodes: 5

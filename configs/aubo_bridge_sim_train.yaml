@@ -15,6 +15,7 @@ agent:
   id: aacher
   ensemble: A2C2
   max_u: 1.7
+  layernorm: false  # as configs/aubo_reach_*.yaml (docs/results.md, "LayerNorm on AuboReach")
 train:
   epochs: 5
   cycles: 10

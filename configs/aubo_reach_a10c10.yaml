@@ -1,6 +1,8 @@
 # AuboReach (AUBO-i5 in Simbody), AACHER A10C10 (10 actors, 10 critics), with the paper's settings (section IV): the agent's
 # defaults are the paper's (lr 0.001, target rate 0.01, gamma 0.98, noise 0.2, batch 256, buffer 1e6, k = 4,
-# LayerNorm, 3 x 256); max_u 1.7 as in the authors' AuboReach code, for the env's action bound and the actor.
+# 3 x 256) but for LayerNorm, off here as in the authors' code: with it AuboReach learned worse over 5 seeds
+# (docs/results.md, "LayerNorm on AuboReach"; layernorm: true is the paper's text); max_u 1.7 as in
+# the authors' AuboReach code, for the env's action bound and the actor.
 seed: 1
 run_dir: runs/aubo_reach_a10c10
 env:
@@ -12,6 +14,7 @@ agent:
   id: aacher
   ensemble: A10C10
   max_u: 1.7
+  layernorm: false
 train:
   epochs: 25
   cycles: 15

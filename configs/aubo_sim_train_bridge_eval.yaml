@@ -16,6 +16,7 @@ agent:
   id: ddpg_her
   max_u: 1.7
   polyak: 0.95
+  layernorm: false  # as configs/aubo_reach_*.yaml (docs/results.md, "LayerNorm on AuboReach")
 train:
   epochs: 15
   cycles: 15

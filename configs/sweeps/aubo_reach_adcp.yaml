@@ -12,7 +12,8 @@ bases:
   - {config: ../aubo_reach_ddpg_her.yaml, name: aubo_reach}
 # polyak 0.95: the authors' code's target rate per cycle. With the paper's "0.01" (polyak 0.99) neither FetchReach
 # nor AuboReach learned in our runs (docs/results.md); the authors ran their code, so we follow it here.
-set: {agent.polyak: 0.95, train.agent_threads: 1, train.rollout_threads: 1}  # one core per run: run --jobs N at once
+# LayerNorm on: the paper's text (the base config switches it off).
+set: {agent.polyak: 0.95, agent.layernorm: true, train.agent_threads: 1, train.rollout_threads: 1}  # one core per run
 settings:
   DDPG+HER: {agent.id: ddpg_her}
   A1C3: {agent.id: aacher, agent.ensemble: A1C3}

@@ -19,4 +19,7 @@ settings:
   # One ensemble at a time: ten critics behind one actor, ten actors before one critic.
   A1C10: {agent.id: aacher, agent.ensemble: A1C10}
   A10C1: {agent.id: aacher, agent.ensemble: A10C1}
+  # LayerNorm on its own (the paper's text has it, the authors' code not): the same seeds with it switched on.
+  DDPG+HER+LayerNorm: {agent.id: ddpg_her, agent.layernorm: true}
+  A10C10+LayerNorm: {agent.id: aacher, agent.ensemble: A10C10, agent.layernorm: true}
 seeds: 5

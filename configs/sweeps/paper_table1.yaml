@@ -15,7 +15,8 @@ bases:  # DDPG+HER configs (the agent keys both agents accept); folders named by
   - {config: ../fetch_pick_and_place_ddpg_her.yaml, name: fetch_pick_and_place}
 # polyak 0.95: the authors' code's target rate per cycle. With the paper's "0.01" (polyak 0.99) neither FetchReach
 # nor AuboReach learned in our runs (docs/results.md); the authors ran their code, so we follow it here.
-set: {agent.polyak: 0.95, train.agent_threads: 1, train.rollout_threads: 1}  # one core per run: run --jobs N at once
+# LayerNorm on: the paper's text (the AuboReach base configs switch it off).
+set: {agent.polyak: 0.95, agent.layernorm: true, train.agent_threads: 1, train.rollout_threads: 1}  # one core per run
 settings:
   DDPG+HER: {agent.id: ddpg_her}
   A10C10: {agent.id: aacher, agent.ensemble: A10C10}

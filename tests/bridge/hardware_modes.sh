@@ -193,7 +193,7 @@ transfer)
   cat >"$dir/eval.yaml" <<EOF
 seed: 1
 env: {id: AuboReachFixed, plugin: aubo_bridge, host: 127.0.0.1, port: 0, start: home, max_u: 1.7, reward_type: dense}
-agent: {id: ddpg_her, max_u: 1.7}
+agent: {id: ddpg_her, max_u: 1.7, layernorm: false}
 train: {episodes_per_cycle: 1, test_episodes: 3}
 EOF
   start_emulator "$dir" "$emulator" --log "$dir/targets.log"
