@@ -163,7 +163,7 @@ TEST(LoadSweep, BadInputNamesFileAndField) {
   EXPECT_NE(e.find("not valid YAML"), std::string::npos) << e;
 }
 
-// The sweep files shipped in configs/sweeps/ load (paper_table1's base configs may not all be written yet).
+// Every sweep file shipped in configs/sweeps/ loads, with all its base configs.
 TEST(LoadSweep, RepoSweepFiles) {
   const fs::path dir = fs::path(AACHER_SOURCE_DIR) / "configs/sweeps";
   size_t files = 0;
@@ -181,15 +181,10 @@ TEST(LoadSweep, RepoSweepFiles) {
   EXPECT_EQ(load_sweep((dir / "aubo_reach_adcp.yaml").string(), 3).runs.size(), 7u * 3u);
   const std::string table1 = fs::weakly_canonical(fs::path(AACHER_SOURCE_DIR) / "configs/paper/table1.yaml").string();
   EXPECT_EQ(adcp.reference, table1);
-  try {
-    const SweepPlan t1 = load_sweep((dir / "paper_table1.yaml").string());
-    EXPECT_EQ(t1.settings, (std::vector<std::string>{"DDPG+HER", "A10C10", "A20C20"}));
-    EXPECT_EQ(t1.runs.size(), 5u * 3u * 20u);
-    EXPECT_EQ(t1.reference, table1);
-  } catch (const ConfigError &e) {
-    if (std::string(e.what()).find("no such config file") == std::string::npos) throw;
-    GTEST_SKIP() << "paper_table1.yaml: " << e.what();
-  }
+  const SweepPlan t1 = load_sweep((dir / "paper_table1.yaml").string());
+  EXPECT_EQ(t1.settings, (std::vector<std::string>{"DDPG+HER", "A10C10", "A20C20"}));
+  EXPECT_EQ(t1.runs.size(), 5u * 3u * 20u);
+  EXPECT_EQ(t1.reference, table1);
 }
 
 // `reference:` names a reference table for `aacher report`, relative to the sweep file; it is checked on load and

@@ -144,13 +144,10 @@ std::string md_seed_table(const Table &t, const CellEpochs &at) {
            for (const Run *r : group.runs)
              if (const auto w = r->wall_s.find(e); w != r->wall_s.end()) walls.push_back(w->second);
            const size_t seeds = n == group.runs_at.end() ? 0 : n->second;
-           if (seeds == 0) {  // no seed got this far: say how far they got instead of a wall time of none
-             long long furthest = -1;
-             for (const Run *r : group.runs)
-               if (!r->epochs.empty()) furthest = std::max(furthest, r->epochs.rbegin()->first);
+           if (seeds == 0)  // no seed got this far: say how far they got instead of a wall time of none
              return "0 of " + std::to_string(group.runs.size()) + " seeds" +
-                    (furthest >= 0 ? " (the furthest at epoch " + std::to_string(furthest) + ")" : std::string());
-           }
+                    (group.runs_at.empty() ? std::string()
+                                           : " (the furthest at epoch " + std::to_string(group.runs_at.rbegin()->first) + ")");
            return std::to_string(seeds) + (seeds == 1 ? " seed, " : " seeds, ") + duration_text(stats(walls).mean);
          });
 }
