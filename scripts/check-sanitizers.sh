@@ -16,4 +16,9 @@ cmake -S . -B "$tree" -DCMAKE_BUILD_TYPE=Debug "-DCMAKE_CXX_FLAGS_DEBUG=-O1 -gli
   -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_C_COMPILER="$cc" -DAACHER_FUZZ=ON -DAACHER_BUILD_BENCHMARKS=OFF
 cmake --build "$tree" -j2
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1}
+# clang 14's runtime takes some thread-local blocks of dlopen'd libraries (the plugins') for old-glibc ones, reads a
+# bogus range from the bytes before them, and its leak checker's tracer then crashes at exit now and then ("Tracer
+# caught signal 11", no leak report). Not intercepting __tls_get_addr avoids that; glibc's own heap pointers keep
+# those blocks reachable, so the leak check still sees what they hold.
+export ASAN_OPTIONS=intercept_tls_get_addr=0${ASAN_OPTIONS:+:$ASAN_OPTIONS}
 ctest --test-dir "$tree" --output-on-failure -j2 -LE slow -E '^(learning|slurm)[.]|[.]RenderCommand[.]'
