@@ -38,6 +38,8 @@ def main():
     ap.add_argument("--layernorm", action="store_true", help="the checkpoint was made with LayerNorm")
     ap.add_argument("--buffer-size", type=int, default=19000000, help="the run's agent.buffer_size")
     args = ap.parse_args()
+    if args.episodes < 1:
+        sys.exit(f"pick_and_place_lift: --episodes must be at least 1, got {args.episodes}")
 
     env = aacher.make("FetchPickAndPlace")
     agent = aacher.make_agent("ddpg_her", env, layernorm=args.layernorm, buffer_size=args.buffer_size)
@@ -49,6 +51,9 @@ def main():
     test = np.array([episode(env, agent, s, False) for s in aacher.eval_seeds(7, args.episodes)])
     air = test[:, 0] > 0.01  # goals raised by at least 1 cm; the others lie on the table
     for name, m in (("on the table", ~air), ("in the air", air)):
+        if not m.any():  # a rate over no episodes would print as nan
+            print(f"test, goal {name}: 0 episodes")
+            continue
         print(f"test, goal {name}: {m.sum()} episodes, success {test[m, 1].mean():.3f}, "
               f"box raised > 2 cm in {np.mean(test[m, 2] > 0.02):.3f}")
 

@@ -25,12 +25,21 @@ class PickAndPlaceLift(unittest.TestCase):
         with tempfile.TemporaryDirectory() as tmp:
             path = os.path.join(tmp, "untrained.agent")
             agent.save(path)
-            out = run(path, "--episodes", str(EPISODES))
-        self.assertEqual(out.returncode, 0, out.stderr)
-        counts = [int(n) for n in re.findall(r"^test, goal .*?: (\d+) episodes, success [01]\.\d{3}", out.stdout, re.M)]
-        self.assertEqual(len(counts), 2, out.stdout)
-        self.assertEqual(sum(counts), EPISODES)
-        self.assertRegex(out.stdout, rf"explore: {EPISODES} episodes, box raised > 2 cm in [01]\.\d{{3}}")
+            # with one episode one of the two goal groups is empty: it prints its count and no rates
+            outs = {n: run(path, "--episodes", str(n)) for n in (1, EPISODES)}
+        for n, out in outs.items():
+            self.assertEqual(out.returncode, 0, out.stderr)
+            counts = [int(c) for c in re.findall(r"^test, goal .*?: (\d+) episodes(?:, success [01]\.\d{3}|$)",
+                                                 out.stdout, re.M)]
+            self.assertEqual(len(counts), 2, out.stdout)
+            self.assertEqual(sum(counts), n)
+            self.assertNotIn("nan", out.stdout)
+            self.assertRegex(out.stdout, rf"explore: {n} episodes, box raised > 2 cm in [01]\.\d{{3}}")
+
+    def test_bad_episode_count(self):
+        out = run("/nonexistent/epoch_0001.agent", "--episodes", "0")
+        self.assertEqual(out.returncode, 1)
+        self.assertIn("--episodes must be at least 1, got 0", out.stderr)
 
     def test_missing_checkpoint(self):
         out = run("/nonexistent/epoch_0001.agent")
