@@ -6,10 +6,12 @@ The same computation: D actors and P critics of 3 x 256 with LayerNorm (Linear -
 target from the target networks, one critic loss and one actor loss (critics held fixed, L2 on the mean action),
 one Adam over all critics and one over all actors. Inputs are random (HER sampling is not part of it).
 
-    apt-get install python3-torch          # Debian's PyTorch (optional: this script is skipped without it)
+    apt-get install python3-torch libopenblas0-pthread   # Debian's PyTorch and OpenBLAS (optional: skipped without)
     /usr/bin/python3 tests/bench/torch_update.py [--threads 1] [--seconds 5]   # Debian's python3, with its torch
 
-Prints the mean time per update for A1C1 and A10C10, to set beside `bench_update`'s rows in the same session.
+Prints the rate of one 256 x 256 x 256 product and the mean time per update for A1C1 and A10C10, to set beside
+`bench_update`'s rows in the same session. Debian's torch calls whatever libblas.so.3 is installed: without
+OpenBLAS that is the reference BLAS, a few GFLOP/s, and the comparison says nothing about PyTorch.
 """
 import argparse
 import sys
@@ -88,13 +90,24 @@ def bench(members, seconds):
     return (time.perf_counter() - start) / n
 
 
+def gemm_gflops(seconds=0.5):
+    a, b = torch.randn(HIDDEN, HIDDEN), torch.randn(HIDDEN, HIDDEN)
+    a @ b
+    n, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        a @ b
+        n += 1
+    return 2 * HIDDEN**3 * n / (time.perf_counter() - start) / 1e9
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--seconds", type=float, default=5.0)
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
-    print(f"PyTorch {torch.__version__}, {args.threads} thread(s)")
+    print(f"PyTorch {torch.__version__}, {args.threads} thread(s), "
+          f"product {HIDDEN}^3: {gemm_gflops():.0f} GFLOP/s")
     for members in (1, 10):
         print(f"A{members}C{members}: {bench(members, args.seconds) * 1e3:.1f} ms per update")
 
