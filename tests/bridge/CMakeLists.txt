@@ -15,7 +15,8 @@ if(TARGET aubo_bridge AND TARGET aubo_emulator)
     add_test(NAME bridge.check_plugin
              COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_plugin.sh $<TARGET_FILE:aubo_emulator>
                      $<TARGET_FILE:aacher> $<TARGET_FILE:aubo_bridge>)
-    set_tests_properties(bridge.check_plugin PROPERTIES TIMEOUT 120)
+    # 34 s in Release; under ASan on a loaded 2-core machine its create_destroy_x50 checks alone took 112 s
+    set_tests_properties(bridge.check_plugin PROPERTIES TIMEOUT 300)
     # needs the aacher agent plugin; the host finds it in <build>/plugins like the bridge
     add_test(NAME bridge.train_and_eval_on_emulator
              COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/eval_on_bridge.sh $<TARGET_FILE:aubo_emulator>
