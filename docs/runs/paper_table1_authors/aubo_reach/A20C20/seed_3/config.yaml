@@ -1,0 +1,55 @@
+seed: 3
+run_dir: runs/sweeps/paper_table1_authors/aubo_reach/A20C20/seed_3
+env:
+  id: AuboReachFixed
+  plugin: simbody_aubo
+  urdf: robots/aubo_i5/aubo_i5.urdf
+  max_u: 1.7
+  reward_type: dense
+  distance_threshold: 0.1
+  collisions: true
+  servo: true
+  physics: true
+  max_steps: 50
+  control_period: 0.1
+  integrator: rk_merson
+  accuracy: 0.001
+  fixed_step: 0.002
+  goal: [-0.503, 0.605, -1.676, 1.391]
+agent:
+  id: aacher
+  actors: 10
+  critics: 10
+  ensemble: A20C20
+  hidden: 128
+  layers: 2
+  layernorm: false
+  actor_lr: 0.001
+  critic_lr: 0.001
+  polyak: 0.95
+  gamma: 0.98
+  action_l2: 1.0
+  noise_eps: 0.2
+  random_eps: 0.3
+  batch_size: 256
+  buffer_size: 1000000
+  replay_k: 4
+  clip_return: true
+  clip_obs: 200.0
+  norm_eps: 0.01
+  norm_clip: 5.0
+  max_u: 1.7
+  threads: 0
+  matmul: fp32
+  grad_reduce: sum
+train:
+  epochs: 25
+  cycles: 15
+  episodes_per_cycle: 2
+  batches_per_cycle: 15
+  test_episodes: 20
+  rollout_threads: 1
+  agent_threads: 1
+  save_replay: true
+  checkpoint_every: 1
+  sync_check_every: 100
