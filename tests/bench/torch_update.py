@@ -81,23 +81,23 @@ def bench(members, seconds):
     opt_c = torch.optim.Adam(nets[1].parameters(), lr=1e-3)
     og, og2 = torch.randn(BATCH, OBS + GOAL), torch.randn(BATCH, OBS + GOAL)
     u, r = torch.rand(BATCH, ACT) * 2 - 1, -(torch.rand(BATCH, 1) < 0.5).float()
-    for _ in range(3):
-        update(nets, opt_a, opt_c, og, og2, u, r)
-    n, start = 0, time.perf_counter()
-    while time.perf_counter() - start < seconds or n < 3:
-        update(nets, opt_a, opt_c, og, og2, u, r)
-        n += 1
-    return (time.perf_counter() - start) / n
+    return seconds_per_call(lambda: update(nets, opt_a, opt_c, og, og2, u, r), seconds)
 
 
 def gemm_gflops(seconds=0.5):
     a, b = torch.randn(HIDDEN, HIDDEN), torch.randn(HIDDEN, HIDDEN)
-    a @ b
+    return 2 * HIDDEN**3 / seconds_per_call(lambda: a @ b, seconds) / 1e9
+
+
+def seconds_per_call(fn, seconds):
+    """Mean wall time of fn() over at least `seconds` and 3 calls, after 3 warm-up calls."""
+    for _ in range(3):
+        fn()
     n, start = 0, time.perf_counter()
-    while time.perf_counter() - start < seconds:
-        a @ b
+    while time.perf_counter() - start < seconds or n < 3:
+        fn()
         n += 1
-    return 2 * HIDDEN**3 * n / (time.perf_counter() - start) / 1e9
+    return (time.perf_counter() - start) / n
 
 
 def main():
