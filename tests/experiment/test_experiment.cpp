@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -514,6 +515,9 @@ TEST(Train, ProgressCsvColumnsRowsAndRunFolder) {
   }
   EXPECT_EQ(aacher::read_file((fs::path(x.run_dir) / "config.yaml").string()), x.yaml);
   EXPECT_TRUE(fs::exists(fs::path(x.run_dir) / "log.txt"));
+  const std::string machine = aacher::read_file((fs::path(x.run_dir) / "machine.txt").string());
+  EXPECT_EQ(machine.rfind("epoch 0: ", 0), 0u) << machine;  // one line: the machine of the run's epochs 0-2
+  EXPECT_EQ(std::count(machine.begin(), machine.end(), '\n'), 1) << machine;
   EXPECT_EQ(read_latest(x.run_dir), "epoch_0002");
   EXPECT_TRUE(fs::exists(fs::path(checkpoints_dir(x.run_dir)) / "epoch_0001.agent"));
   EXPECT_FALSE(fs::exists(fs::path(checkpoints_dir(x.run_dir)) / "epoch_0000.agent"));
@@ -579,10 +583,16 @@ TEST(Train, ResumeFromAnEarlierCheckpointGivesTheSameCsv) {
   EXPECT_EQ(reproducible(progress_of(cut.run_dir)), reproducible(progress_of(whole.run_dir)));
   EXPECT_EQ(progress_of(cut.run_dir).rows.size(), 4u);
   EXPECT_EQ(read_latest(cut.run_dir), "epoch_0003");
+  // machine.txt gains a line for the resumed process, which ran epoch 3 on.
+  const std::string machine_txt = (fs::path(cut.run_dir) / "machine.txt").string();
+  const std::string first = aacher::read_file((fs::path(whole.run_dir) / "machine.txt").string());
+  EXPECT_EQ(aacher::read_file(machine_txt), first + "epoch 3: " + first.substr(std::string("epoch 0: ").size()));
 
-  // Resuming a complete run does nothing and keeps the CSV.
+  // Resuming a complete run does nothing and keeps the CSV and machine.txt.
+  const std::string before = aacher::read_file(machine_txt);
   ASSERT_EQ(cut.train(true), 0);
   EXPECT_EQ(reproducible(progress_of(cut.run_dir)), reproducible(progress_of(whole.run_dir)));
+  EXPECT_EQ(aacher::read_file(machine_txt), before);
 }
 
 TEST(Train, ResumeBeforeTheFirstCheckpointStartsOver) {

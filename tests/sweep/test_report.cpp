@@ -292,6 +292,41 @@ TEST(Report, EpisodesToASuccessRateWindowAndBudgets) {
   EXPECT_THROW(run_report(o), ConfigError);
 }
 
+// machine.txt: the machines per cell, and wall times marked where a cell's runs ran on more than one.
+TEST(Report, MachinesOfEachCellAndMixedWallTimes) {
+  Scratch s;
+  const char *machines[][2] = {{"DDPG+HER/seed_1", "epoch 0: CPU A\n"},
+                               {"DDPG+HER/seed_2", "epoch 0: CPU A\nepoch 2: CPU B\n"},  // resumed elsewhere
+                               {"DDPG+HER/seed_3", nullptr},                              // from before machine.txt
+                               {"A10C10/seed_1", "epoch 0: CPU A\nepoch 1: CPU A\n"}};
+  for (const auto &[run, machine] : machines) {
+    const std::string dir = s / (std::string("runs/") + run);
+    write(dir + "/config.yaml", "env:\n  id: FetchPush\n");
+    write(dir + "/progress.csv", "epoch,test/success_rate,train/episode,time/total_s\n0,0.1,100,10\n1,0.6,200,20\n"
+                                 "2,0.7,300,30\n");
+    if (machine) write(dir + "/machine.txt", machine);
+  }
+  ReportOptions o;
+  o.dir = s / "runs";
+  o.plots = false;
+  ASSERT_EQ(report_quiet(run_report, o), 0);
+  const std::string md = read(s / "runs/summary.md");
+  const std::string head = "| Setting | FetchPush |\n|---|---|\n";
+  for (const std::string &want : std::vector<std::string>{
+           "| A10C10 | 1 seed, 30s |\n| DDPG+HER | 3 seeds, 30s (mixed machines) |\n",
+           "## Machines (runs per machine, from each run's machine.txt; wall times compare only on one machine)\n\n" +
+               head + "| A10C10 | 1 on CPU A |\n| DDPG+HER | 2 on CPU A; 1 on CPU B; 1 not recorded |\n",
+           "| A10C10 | 1/1: 200 episodes, 20s |\n"
+           "| DDPG+HER | 3/3: 200 (200\u2013200) episodes, 20s (mixed machines) |\n"})
+    EXPECT_NE(md.find(want), std::string::npos) << want << "\nnot in\n" << md;
+
+  write(s / "runs/A10C10/seed_1/machine.txt", "epoch 0: CPU A\nepoch one: CPU A\n");
+  std::string error;
+  EXPECT_NE(report_quiet(run_report, o, &error), 0);
+  EXPECT_NE(error.find("A10C10/seed_1/machine.txt line 2: expected 'epoch E: <machine>', got 'epoch one: CPU A'"),
+            std::string::npos) << error;
+}
+
 TEST(Report, BadFolders) {
   Scratch s;
   ReportOptions o;

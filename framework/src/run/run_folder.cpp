@@ -1,5 +1,11 @@
+#include <algorithm>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <map>
+#include <sstream>
 #include <stdexcept>
+#include <thread>
 
 #include "aacher/file_io.hpp"
 #include "common/log.hpp"
@@ -111,6 +117,40 @@ void start_afresh(TrainRun &run, bool resume, const std::string &csv_path) {
   run.csv.create(csv_path);
 }
 
+// The CPU this process runs on, in one line: wall times and the timing columns compare only on one machine.
+std::string machine_description(const Workers &w) {
+  std::map<std::string, std::string> field;
+  std::ifstream in("/proc/cpuinfo");
+  for (std::string line; std::getline(in, line) && !line.empty();) {  // the first processor's block
+    const size_t colon = line.find(':');
+    if (colon == std::string::npos) continue;
+    auto trim = [](std::string t) {
+      t.erase(0, t.find_first_not_of(" \t"));
+      t.erase(t.find_last_not_of(" \t") + 1);
+      return t;
+    };
+    field[trim(line.substr(0, colon))] = trim(line.substr(colon + 1));
+  }
+  std::string d = field.count("model name") ? field["model name"] : "unknown CPU";
+  if (field.count("cpu family") && field.count("model"))
+    d += " (family " + field["cpu family"] + ", model " + field["model"] + ")";
+  if (const unsigned n = std::thread::hardware_concurrency(); n > 0) d += ", " + std::to_string(n) + " CPUs";
+  std::istringstream flags(field["flags"]);
+  std::vector<std::string> has{std::istream_iterator<std::string>(flags), {}};
+  for (const char *x : {"avx2", "avx512f", "avx512_bf16"})  // what the agents' kernels choose between
+    if (std::find(has.begin(), has.end(), x) != has.end()) d += std::string(", ") + x;
+  if (w.size > 1) d += ", rank 0 of " + std::to_string(w.size);
+  return d;
+}
+
+// machine.txt: one line per start or resume, "epoch E: <machine>", E the first epoch that process ran.
+void record_machine(const TrainRun &run, bool fresh) {
+  const std::string path = (fs::path(run.run_dir) / "machine.txt").string();
+  std::string text = !fresh && fs::is_regular_file(path) ? read_file(path) : "";
+  if (!text.empty() && text.back() != '\n') text += '\n';
+  write_file_atomic(path, text + "epoch " + std::to_string(run.start_epoch) + ": " + machine_description(run.w) + "\n");
+}
+
 void log_plan(const TrainRun &run) {
   const GoalLayout &L = run.s.envs->layout();
   const TrainConfig &c = run.cfg;
@@ -146,6 +186,7 @@ void open_run(TrainRun &run, bool resume) {
     resume_from(run, candidates, csv_path);
   else if (run.w.writes())
     start_afresh(run, resume, csv_path);
+  if (run.w.writes() && run.start_epoch < run.cfg.epochs) record_machine(run, candidates.empty());
   log_plan(run);
 }
 

@@ -134,6 +134,38 @@ std::string md_metric_table(const Table &t, const CellEpochs &at, int m) {
          });
 }
 
+// The machines a cell's runs ran on (their machine.txt), each once.
+std::vector<std::string> machines_of(const Group &group) {
+  std::vector<std::string> all;
+  for (const Run *r : group.runs)
+    for (const std::string &m : r->machines)
+      if (std::find(all.begin(), all.end(), m) == all.end()) all.push_back(m);
+  return all;
+}
+
+// Appended to a wall time whose runs ran on more than one machine, whose times do not compare.
+std::string mixed_note(const Group &group) { return machines_of(group).size() > 1 ? " (mixed machines)" : ""; }
+
+// Per cell, how many runs ran on each machine (a resumed run may count under several), and how many have no
+// machine.txt; nothing when no run has one.
+std::string md_machine_table(const Table &t) {
+  if (std::all_of(t.runs.begin(), t.runs.end(), [](const Run &r) { return r.machines.empty(); })) return "";
+  return "\n## Machines (runs per machine, from each run's machine.txt; wall times compare only on one machine)\n" +
+         md_header(t) + md_rows(t, [&](const GroupKey &, const Group &group) {
+           std::string cell;
+           for (const std::string &m : machines_of(group)) {
+             const auto on = std::count_if(group.runs.begin(), group.runs.end(), [&](const Run *r) {
+               return std::find(r->machines.begin(), r->machines.end(), m) != r->machines.end();
+             });
+             cell += (cell.empty() ? "" : "; ") + std::to_string(on) + " on " + m;
+           }
+           const auto none =
+               std::count_if(group.runs.begin(), group.runs.end(), [](const Run *r) { return r->machines.empty(); });
+           if (none > 0) cell += (cell.empty() ? "" : "; ") + std::to_string(none) + " not recorded";
+           return cell;
+         });
+}
+
 std::string md_seed_table(const Table &t, const CellEpochs &at) {
   return "\n## Seeds and mean wall time per run (to the cell's epoch)\n" + md_header(t) +
          md_rows(t, [&](const GroupKey &key, const Group &group) {
@@ -148,7 +180,8 @@ std::string md_seed_table(const Table &t, const CellEpochs &at) {
              return "0 of " + std::to_string(group.runs.size()) + " seeds" +
                     (group.runs_at.empty() ? std::string()
                                            : " (the furthest at epoch " + std::to_string(group.runs_at.rbegin()->first) + ")");
-           return std::to_string(seeds) + (seeds == 1 ? " seed, " : " seeds, ") + duration_text(stats(walls).mean);
+           return std::to_string(seeds) + (seeds == 1 ? " seed, " : " seeds, ") + duration_text(stats(walls).mean) +
+                  mixed_note(group);
          });
 }
 
@@ -191,7 +224,7 @@ std::string md_reach_table(const Table &t, double rate) {
            const Stats st = stats(at), wall = stats(walls);
            return of + ": " + thousands(st.mean) +
                   (at.size() > 1 ? " (" + thousands(st.min) + "\u2013" + thousands(st.max) + ")" : "") + unit +
-                  (wall.n > 0 ? ", " + duration_text(wall.mean) : "");
+                  (wall.n > 0 ? ", " + duration_text(wall.mean) + mixed_note(group) : "");
          });
 }
 
@@ -276,6 +309,7 @@ void write_summary_md(const Table &t, const ReportOptions &o, const std::optiona
   std::string md = md_intro(t, o, at);
   for (int m = 0; m < kMetricCount; ++m) md += md_metric_table(t, at, m);
   md += md_seed_table(t, at);
+  md += md_machine_table(t);
   if (window) md += md_window_table(t, window->first, window->second);
   for (long long budget : o.budgets) md += md_budget_table(t, budget);
   for (double rate : o.reach) md += md_reach_table(t, rate);

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <limits>
 #include <set>
+#include <sstream>
 
 #include <nlohmann/json.hpp>
 
@@ -118,6 +119,29 @@ void read_progress(const fs::path &csv_path, Run &r) {
   }
 }
 
+// machine.txt ("epoch E: <machine>" per start or resume of the run): its machines, each once, in order.
+std::vector<std::string> read_machines(const fs::path &dir) {
+  const fs::path path = dir / "machine.txt";
+  std::vector<std::string> machines;
+  if (!fs::is_regular_file(path)) return machines;
+  std::istringstream in(read_file(path.string()));
+  int n = 0;
+  for (std::string line; std::getline(in, line);) {
+    ++n;
+    if (line.empty()) continue;
+    const size_t colon = line.find(": ");
+    const auto digit = [](unsigned char c) { return std::isdigit(c) != 0; };
+    const bool epoch = line.rfind("epoch ", 0) == 0 && colon != std::string::npos && colon > 6 &&
+                       std::all_of(line.begin() + 6, line.begin() + long(colon), digit);
+    if (!epoch || colon + 2 == line.size())
+      throw ConfigError("report: " + path.string() + " line " + std::to_string(n) +
+                        ": expected 'epoch E: <machine>', got '" + line + "'");
+    const std::string machine = line.substr(colon + 2);
+    if (std::find(machines.begin(), machines.end(), machine) == machines.end()) machines.push_back(machine);
+  }
+  return machines;
+}
+
 }  // namespace
 
 Stats stats(const std::vector<double> &xs) {
@@ -165,6 +189,7 @@ Table collect(const std::string &dir, const std::string &reference) {
     r.env = env_id.empty() ? "unknown" : column.empty() ? env_id : column;
     r.setting = setting_of(csv_path.parent_path(), sweeps);
     read_progress(csv_path, r);
+    r.machines = read_machines(csv_path.parent_path());
     if (!r.epochs.empty()) table.runs.push_back(std::move(r));  // an empty one stopped before its first epoch
   }
   if (table.runs.empty()) throw ConfigError("report: every progress.csv under '" + dir + "' is empty");

@@ -31,6 +31,7 @@ struct Run {
   std::map<long long, std::array<double, kMetricCount>> epochs;  // epoch -> metric values (nan when missing)
   std::map<long long, double> wall_s;                            // epoch -> time/total_s (nan when missing)
   std::map<long long, double> episodes;                          // epoch -> train/episode (nan when missing)
+  std::vector<std::string> machines;  // machine.txt's machines, each once, in order (empty: none recorded)
 };
 
 struct Stats {
