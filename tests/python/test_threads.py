@@ -37,9 +37,13 @@ class Ticker:
         sys.setswitchinterval(self.interval)
         return False
 
-    def ticks_during(self, fn):
-        before = self.count
+    def ticks_during(self, fn, until_tick=False):
+        before, start = self.count, time.monotonic()
         fn()
+        # On a loaded machine the ticker may get no core during one call: call again (up to 5 s) until it ticks.
+        # Between the calls this thread holds the GIL, so a tick still happens only inside one.
+        while until_tick and self.count == before and time.monotonic() - start < 5.0:
+            fn()
         return self.count - before
 
 
@@ -79,7 +83,7 @@ class GilReleased(unittest.TestCase):
                 x += i
 
         with Ticker() as ticker:
-            counts = {name: ticker.ticks_during(fn) for name, fn in
+            counts = {name: ticker.ticks_during(fn, until_tick=name != "python") for name, fn in
                       (("step", steps), ("reset", resets), ("act", acts), ("train", trains),
                        ("python", python_only))}
         print("ticks of the other thread during each call:", counts)

@@ -103,6 +103,9 @@ for _ in $(seq 600); do
   [ -z "$(squeue --noheader)" ] && break
   sleep 0.2
 done
+# The epochs its last committed checkpoint holds: the kill can land after an epoch's row and before its checkpoint.
+latest=$(cat "$run0/checkpoints/latest")
+saved=$((10#${latest#epoch_} + 1))
 "$aacher" sweep sweep.yaml --out cancel --status > cancel.status
 cat cancel.status
 grep -q "^tiny: 4 runs in cancel: 3 done, 0 running, 1 failed, 0 pending" cancel.status || fail "status after the cancel"
@@ -115,7 +118,7 @@ wait_sweep cancel 120
 grep -q "^tiny: 4 runs in cancel: 4 done" cancel.status || fail "$(cat cancel.status)"
 grep -q "Slurm job ${job2}_0 on .*train --resume cancel/pm/A2C2/seed_1" "$run0/stdout.log" ||
   fail "run 0 was not resumed by job $job2: $(cat "$run0/stdout.log")"
-grep -q "resuming '.*' after epoch $rows/4" "$run0/log.txt" || fail "run 0 did not continue from its checkpoint"
+grep -q "resuming '.*' after epoch $saved/4" "$run0/log.txt" || fail "run 0 did not continue from its checkpoint"
 "$aacher" report cancel --no-plots > /dev/null
 diff <(tables local) <(tables cancel) || fail "the cancelled and resumed sweep's report differs from the local one's"
 
