@@ -155,6 +155,7 @@ TEST(Report, AggregatesTablesAndPlots) {
     check_png(s / ("runs/plot_" + std::string(env) + ".png"));
     const std::string gp = read(s / ("runs/plot_" + std::string(env) + ".gp"));
     EXPECT_NE(gp.find("filledcurves"), std::string::npos);
+    EXPECT_NE(gp.find("maxcols 3\n"), std::string::npos) << gp;  // short setting names: three to a legend row
     EXPECT_NE(gp.find("set output 'plot_" + std::string(env) + ".png'"), std::string::npos);
     EXPECT_TRUE(fs::exists(s / ("runs/plot_" + std::string(env) + ".dat")));
   }

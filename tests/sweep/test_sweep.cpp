@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <map>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -262,6 +263,57 @@ TEST(Sweep, JobsLimitHonoured) {
   EXPECT_EQ(fake_log(s / "fake.log").size(), 12u);
   const nlohmann::json again = sweep_json(s);
   for (const auto &r : again["runs"]) EXPECT_EQ(r["action"], "skip");
+}
+
+// --settings and --bases run a part of the grid; sweep.json keeps the records of the runs they leave out.
+TEST(Sweep, SettingsAndBasesSelectRuns) {
+  Scratch s;
+  FakeEnv env(s);
+  write(s / "other.yaml", "seed: 1\nenv:\n  id: FakeEnv\n");
+  const std::string file =
+      sweep_file(s, "  alpha: {agent.id: aacher, agent.ensemble: A2C2}\n  beta: {agent.id: ddpg_her}\n", "2");
+  std::string text = read(file);
+  text.replace(text.find("bases: [base.yaml]"), 18, "bases: [base.yaml, other.yaml]");
+  write(file, text);
+  SweepOptions o = options(file, 2);
+  o.settings = {"beta"};
+  o.bases = {"other"};
+  const SweepPlan p = load_sweep(o);
+  ASSERT_EQ(p.runs.size(), 2u);
+  for (const SweepRun &r : p.runs) EXPECT_NE(r.dir.find("/out/other/beta/seed_"), std::string::npos) << r.dir;
+  EXPECT_EQ(p.settings, (std::vector<std::string>{"alpha", "beta"}));  // the report's row order stays the file's
+
+  o.bases = {};
+  ASSERT_EQ(run_sweep(o), 0);  // beta on both bases
+  EXPECT_EQ(fake_log(s / "fake.log").size(), 8u);
+  o.settings = {"alpha"};
+  o.seeds = 1;
+  ASSERT_EQ(run_sweep(o), 0);
+  EXPECT_EQ(fake_log(s / "fake.log").size(), 12u);
+  std::map<std::string, std::string> status;
+  const nlohmann::json j = sweep_json(s);
+  for (const auto &r : j["runs"]) status[r["dir"].get<std::string>()] = r["status"];
+  EXPECT_EQ(status.size(), 6u);  // 2 alpha runs of this sweep, 4 beta runs of the last one
+  for (const auto &[dir, st] : status) EXPECT_EQ(st, "done") << dir;
+  EXPECT_EQ(status.count("base/alpha/seed_2"), 0u);
+
+  auto error_of = [&](std::vector<std::string> settings, std::vector<std::string> bases) -> std::string {
+    o.settings = std::move(settings);
+    o.bases = std::move(bases);
+    try {
+      load_sweep(o);
+    } catch (const ConfigError &e) {
+      return e.what();
+    }
+    return "(no error)";
+  };
+  std::string e = error_of({"alfa"}, {});
+  EXPECT_NE(e.find("--settings alfa: " + file + " has no setting 'alfa' (did you mean 'alpha'?)"), std::string::npos)
+      << e;
+  e = error_of({}, {"nothing"});
+  EXPECT_NE(e.find("--bases nothing: " + file + " has no base 'nothing'; known bases: base, other"),
+            std::string::npos)
+      << e;
 }
 
 TEST(Sweep, FailedRunIsReportedAndOthersFinish) {

@@ -97,6 +97,12 @@ void add_sweep_commands(CLI::App &app, Cli &c) {
   c.sweep->add_option("-j,--jobs", so.jobs, "runs at a time")->check(CLI::Range(1, 1024));
   c.sweep->add_option("--seeds", so.seeds, "run N seeds (the file's first N) instead of the file's")
       ->check(CLI::Range(1, 1000000));
+  c.sweep->add_option("--settings", so.settings, "run only these settings (comma-separated names from the file)")
+      ->delimiter(',')
+      ->type_name("NAMES");
+  c.sweep->add_option("--bases", so.bases, "run only these bases (comma-separated folder names)")
+      ->delimiter(',')
+      ->type_name("NAMES");
   c.sweep->add_option("--out", so.out_dir, "put the runs here instead of the file's out_dir");
   c.sweep->add_flag("--dry-run", so.dry_run,
                     "print each run's action (start, resume, skip) and command, or with --slurm the batch script; "

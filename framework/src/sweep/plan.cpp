@@ -274,6 +274,28 @@ SweepPlan load_sweep(const std::string &file, int seeds, const std::string &out_
   return plan;
 }
 
+SweepPlan load_sweep(const SweepOptions &o) {
+  SweepPlan plan = load_sweep(o.file, o.seeds, o.out_dir);
+  std::vector<std::string> bases;
+  for (const SweepRun &r : plan.runs)
+    if (std::find(bases.begin(), bases.end(), r.base_stem) == bases.end()) bases.push_back(r.base_stem);
+  auto check = [&](const std::vector<std::string> &names, const std::vector<std::string> &known, const char *option,
+                   const char *what, const char *whats) {
+    for (const std::string &n : names)
+      if (std::find(known.begin(), known.end(), n) == known.end())
+        throw ConfigError(std::string(option) + " " + n + ": " + o.file + " has no " + what + " '" + n + "'" +
+                          suggestion(n, known, whats));
+  };
+  check(o.settings, plan.settings, "--settings", "setting", "settings");
+  check(o.bases, bases, "--bases", "base", "bases");
+  auto selected = [](const std::vector<std::string> &names, const std::string &n) {
+    return names.empty() || std::find(names.begin(), names.end(), n) != names.end();
+  };
+  std::erase_if(plan.runs,
+                [&](const SweepRun &r) { return !selected(o.settings, r.setting) || !selected(o.bases, r.base_stem); });
+  return plan;
+}
+
 RunState run_state(const std::string &dir) {
   const fs::path d = dir;
   if (!fs::is_regular_file(d / "config.yaml")) return RunState::start;

@@ -3,6 +3,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cerrno>
 #include <cstdio>
@@ -76,14 +77,20 @@ std::string plot_data(const Table &t, const std::string &env, std::vector<std::s
 
 std::string plot_script(const std::string &env, const std::string &stem, const std::vector<std::string> &shown) {
   std::string gp = "# gnuplot script written by `aacher report`; edit and rerun here with: gnuplot " + stem + ".gp\n";
-  // The legend sits under each panel, about three settings to a row; the margin grows with the rows.
-  const size_t key_rows = (shown.size() + 2) / 3;
+  // The legend sits under each panel, each sample before its name, as many to a row (at most 3) as fit a panel's
+  // 500 px at about 7 px a character (gnuplot's own width estimate lets a long name run over the next sample or
+  // off the picture); the margin grows with the rows.
+  size_t longest = 0;
+  for (const std::string &s : shown) longest = std::max(longest, s.size());
+  const size_t key_cols = std::clamp<size_t>(440 / (7 * (longest + 6)), 1, 3);
+  const size_t key_rows = (shown.size() + key_cols - 1) / key_cols;
   const std::string size = "1500," + std::to_string(390 + 20 * key_rows);
   gp += "if (strstrt(GPVAL_TERMINALS, 'pngcairo') > 0) {\n  set terminal pngcairo size " + size +
         " noenhanced font 'sans,10'\n} else {\n  set terminal png size " + size + " noenhanced\n}\n";
   gp += "set output '" + stem + ".png'\n";
   gp += "set multiplot layout 1,3 title " + gp_quote(env + " (mean over seeds, band: min-max)") + "\n";
-  gp += "set grid\nset key below horizontal\nset bmargin " + fixed(3.0 + 1.3 * double(key_rows), 1) +
+  gp += "set grid\nset key below horizontal reverse Left samplen 2 width -3 maxcols " + std::to_string(key_cols) +
+        "\nset bmargin " + fixed(3.0 + 1.3 * double(key_rows), 1) +
         "\nset xlabel 'epoch' offset 0,0.5\nset style fill transparent solid 0.2 noborder\n";
   const int col[kMetricCount] = {2, 5, 8};
   for (int m = 0; m < kMetricCount; ++m) {

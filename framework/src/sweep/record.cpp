@@ -7,6 +7,7 @@
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
+#include <set>
 #include <stdexcept>
 
 #include "aacher/file_io.hpp"
@@ -60,6 +61,15 @@ std::map<std::string, nlohmann::json> read_run_records(const SweepPlan &plan, nl
   } catch (const std::exception &e) {
     throw std::runtime_error(path + ": not a sweep.json of `aacher sweep`: " + e.what());
   }
+  return out;
+}
+
+nlohmann::json records_left_out(const SweepPlan &plan, const std::map<std::string, nlohmann::json> &records) {
+  std::set<std::string> planned;
+  for (const SweepRun &r : plan.runs) planned.insert(relative_dir(plan, r));
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto &[dir, rec] : records)
+    if (!planned.count(dir)) out.push_back(rec);
   return out;
 }
 

@@ -28,6 +28,9 @@ std::string sweep_json_path(const SweepPlan &plan);  // OUT/sweep.json
 // top level in `sweep` when given; nothing when the file does not exist. Throws when it exists but cannot be read.
 std::map<std::string, nlohmann::json> read_run_records(const SweepPlan &plan, nlohmann::json *sweep = nullptr);
 
+// The records of runs the plan leaves out (--settings, --bases, --seeds), to keep in the sweep.json it writes.
+nlohmann::json records_left_out(const SweepPlan &plan, const std::map<std::string, nlohmann::json> &records);
+
 // A run folder relative to out_dir, as "dir" in sweep.json.
 std::string relative_dir(const SweepPlan &plan, const SweepRun &r);
 

@@ -104,7 +104,9 @@ class StatusLine {
   std::string last_;
 };
 
-nlohmann::json sweep_json(const SweepPlan &plan, const std::vector<Slot> &slots, int jobs) {
+// `others`: the earlier records of runs this plan leaves out (--settings, --bases, --seeds), kept as they were.
+nlohmann::json sweep_json(const SweepPlan &plan, const std::vector<Slot> &slots, int jobs,
+                          const nlohmann::json &others) {
   nlohmann::json runs = nlohmann::json::array();
   for (const Slot &s : slots) {
     nlohmann::json j = run_record(plan, *s.run, s.action);
@@ -115,6 +117,7 @@ nlohmann::json sweep_json(const SweepPlan &plan, const std::vector<Slot> &slots,
     if (!s.reason.empty()) j["reason"] = s.reason;
     runs.push_back(j);
   }
+  for (const nlohmann::json &r : others) runs.push_back(r);
   nlohmann::json j = sweep_record(plan);
   j["jobs"] = jobs;
   j["runs"] = runs;
@@ -132,6 +135,7 @@ struct Scheduler {
   std::vector<Slot> slots;
   StatusLine line;
   std::string json_path;
+  nlohmann::json others = nlohmann::json::array();
   bool json_warned = false;
   int stop_signal = 0;             // the SIGINT/SIGTERM that stops the sweep, or 0
   Clock::time_point stopped_at;
@@ -146,7 +150,7 @@ struct Scheduler {
   // sweep.json, rewritten after every change (a failure to write it is said once, not fatal).
   void save() {
     try {
-      write_file_atomic(json_path, sweep_json(plan, slots, o.jobs).dump(2) + "\n");
+      write_file_atomic(json_path, sweep_json(plan, slots, o.jobs, others).dump(2) + "\n");
     } catch (const std::exception &e) {
       if (!json_warned) line.say(std::string("warning: ") + e.what());
       json_warned = true;
@@ -294,7 +298,7 @@ struct Scheduler {
 
 int run_sweep(const SweepOptions &o) {
   if (o.jobs < 1) throw ConfigError("--jobs " + std::to_string(o.jobs) + ": expected at least 1");
-  const SweepPlan plan = load_sweep(o.file, o.seeds, o.out_dir);
+  const SweepPlan plan = load_sweep(o);
   for (const SweepRun &r : plan.runs)
     if (r.ranks > 1)
       throw ConfigError(o.file + ": setting '" + r.setting + "' has ranks: " + std::to_string(r.ranks) +
@@ -322,6 +326,11 @@ int run_sweep(const SweepOptions &o) {
   sch.line.say(intro);
   const FolderLock lock(plan.out_dir);
   sch.json_path = sweep_json_path(plan);
+  try {
+    sch.others = records_left_out(plan, read_run_records(plan));
+  } catch (const std::exception &) {
+    // An unreadable sweep.json is replaced by this sweep's.
+  }
   sch.save();
   SignalGuard signals;
   for (;;) {

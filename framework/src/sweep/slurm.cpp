@@ -201,6 +201,7 @@ void record_submission(const SweepPlan &plan, const nlohmann::json &earlier,
     }
     j["runs"].push_back(r);
   }
+  for (const nlohmann::json &r : records_left_out(plan, records)) j["runs"].push_back(r);
   write_file_atomic(sweep_json_path(plan), j.dump(2) + "\n");
 }
 
@@ -209,7 +210,7 @@ void record_submission(const SweepPlan &plan, const nlohmann::json &earlier,
 int submit_slurm(const SweepOptions &o) {
   const std::string cwd = working_directory();
   check_options(o, cwd);
-  const SweepPlan plan = load_sweep(o.file, o.seeds, o.out_dir);
+  const SweepPlan plan = load_sweep(o);
   const std::string binary = aacher_executable(o.aacher_binary);
   // A local sweep on the folder would start the runs this submits; the lock is held until sbatch has them.
   std::optional<FolderLock> lock;

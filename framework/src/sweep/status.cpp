@@ -73,7 +73,7 @@ RunStatus run_status(const SweepRun &r, const nlohmann::json *rec, const Slurm &
 }  // namespace
 
 int sweep_status(const SweepOptions &o) {
-  const SweepPlan plan = load_sweep(o.file, o.seeds, o.out_dir);
+  const SweepPlan plan = load_sweep(o);
   const std::map<std::string, nlohmann::json> records = read_run_records(plan);
   std::set<std::string> jobs;
   for (const auto &[dir, r] : records)

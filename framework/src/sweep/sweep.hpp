@@ -63,11 +63,17 @@ struct SweepOptions {
   int jobs = 1;               // runs at a time
   int seeds = 0;              // 0: the file's seeds
   std::string out_dir;        // "": the file's out_dir
+  std::vector<std::string> settings;  // --settings: only these settings (names as in the file); empty: all
+  std::vector<std::string> bases;     // --bases: only these bases (their folder names); empty: all
   std::string aacher_binary;  // "": this process's own executable (/proc/self/exe)
   bool dry_run = false;       // print what would run (with --slurm: the batch script), start nothing, write nothing
   double stop_grace_s = 10;   // after SIGINT/SIGTERM: runs still alive this long get SIGTERM, 3x as long SIGKILL
   SlurmOptions slurm;
 };
+
+// The sweep file as `options` select it: load_sweep() with --seeds and --out, then only the runs of the named
+// settings and bases. An unknown name is a ConfigError naming the file and the names it has.
+SweepPlan load_sweep(const SweepOptions &options);
 
 // Runs the sweep. Returns the exit code: 0 when every run finished, 1 when any failed, 128+signal when stopped
 // by SIGINT/SIGTERM (forwarded to the runs, which are then waited for; see stop_grace_s). Throws ConfigError on a
