@@ -282,6 +282,7 @@ TEST(Sweep, SettingsAndBasesSelectRuns) {
   ASSERT_EQ(p.runs.size(), 2u);
   for (const SweepRun &r : p.runs) EXPECT_NE(r.dir.find("/out/other/beta/seed_"), std::string::npos) << r.dir;
   EXPECT_EQ(p.settings, (std::vector<std::string>{"alpha", "beta"}));  // the report's row order stays the file's
+  EXPECT_EQ(p.bases, (std::vector<std::string>{"base", "other"}));
 
   o.bases = {};
   ASSERT_EQ(run_sweep(o), 0);  // beta on both bases

@@ -253,6 +253,7 @@ SweepPlan load_sweep(const std::string &file, int seeds, const std::string &out_
   const std::vector<Base> bases = read_bases(root, file);
   const Grid grid = read_settings(root, file);
   for (const Setting &g : grid) plan.settings.push_back(g.name);
+  for (const Base &b : bases) plan.bases.push_back(b.folder);
   const std::vector<long long> seed_list = read_seeds(root, file, seeds);
   if (const YAML::Node n = root["reference"]; n.IsDefined()) {
     plan.reference = resolve_file(file, n, "reference", "reference table");
@@ -276,9 +277,6 @@ SweepPlan load_sweep(const std::string &file, int seeds, const std::string &out_
 
 SweepPlan load_sweep(const SweepOptions &o) {
   SweepPlan plan = load_sweep(o.file, o.seeds, o.out_dir);
-  std::vector<std::string> bases;
-  for (const SweepRun &r : plan.runs)
-    if (std::find(bases.begin(), bases.end(), r.base_stem) == bases.end()) bases.push_back(r.base_stem);
   auto check = [&](const std::vector<std::string> &names, const std::vector<std::string> &known, const char *option,
                    const char *what, const char *whats) {
     for (const std::string &n : names)
@@ -287,7 +285,7 @@ SweepPlan load_sweep(const SweepOptions &o) {
                           suggestion(n, known, whats));
   };
   check(o.settings, plan.settings, "--settings", "setting", "settings");
-  check(o.bases, bases, "--bases", "base", "bases");
+  check(o.bases, plan.bases, "--bases", "base", "bases");
   auto selected = [](const std::vector<std::string> &names, const std::string &n) {
     return names.empty() || std::find(names.begin(), names.end(), n) != names.end();
   };

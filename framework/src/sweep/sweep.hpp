@@ -29,6 +29,7 @@ struct SweepPlan {
   std::string name;
   std::string out_dir;                // as resolved (relative to the working directory unless absolute)
   std::vector<std::string> settings;  // names in file order
+  std::vector<std::string> bases;     // the bases' folder names, in file order
   std::vector<SweepRun> runs;         // base-major, then setting, then seed
   std::string reference;              // the reference table `aacher report` shows (absolute), or ""
 };
@@ -59,15 +60,15 @@ struct SlurmOptions {
 };
 
 struct SweepOptions {
-  std::string file;           // the sweep file
-  int jobs = 1;               // runs at a time
-  int seeds = 0;              // 0: the file's seeds
-  std::string out_dir;        // "": the file's out_dir
+  std::string file;                   // the sweep file
+  int jobs = 1;                       // runs at a time
+  int seeds = 0;                      // 0: the file's seeds
+  std::string out_dir;                // "": the file's out_dir
   std::vector<std::string> settings;  // --settings: only these settings (names as in the file); empty: all
   std::vector<std::string> bases;     // --bases: only these bases (their folder names); empty: all
-  std::string aacher_binary;  // "": this process's own executable (/proc/self/exe)
-  bool dry_run = false;       // print what would run (with --slurm: the batch script), start nothing, write nothing
-  double stop_grace_s = 10;   // after SIGINT/SIGTERM: runs still alive this long get SIGTERM, 3x as long SIGKILL
+  std::string aacher_binary;          // "": this process's own executable (/proc/self/exe)
+  bool dry_run = false;  // print what would run (with --slurm: the batch script), start nothing, write nothing
+  double stop_grace_s = 10;  // after SIGINT/SIGTERM: runs still alive this long get SIGTERM, 3x as long SIGKILL
   SlurmOptions slurm;
 };
 
