@@ -75,13 +75,14 @@ NodeName=$node NodeAddr=127.0.0.1 CPUs=$(nproc) State=UNKNOWN
 PartitionName=test Nodes=$node Default=YES MaxTime=INFINITE State=UP
 CONF
   export SLURM_CONF=$dir/slurm.conf
-  touch "$dir/running"
+  echo $$ > "$dir/running"  # whose cluster it is: a watchdog left by an earlier test stops only its own
   cluster_daemon "$dir" munged --key-file="$dir/munge-key/munge.key" --socket="$sock_dir/munge.sock" \
     --pid-file="$sock_dir/munged.pid" --log-file="$dir/log/munged.log" --seed-file="$sock_dir/munged.seed" &&
     cluster_daemon "$dir" slurmctld -f "$SLURM_CONF" && cluster_daemon "$dir" slurmd -f "$SLURM_CONF" || return 1
   # The watchdog holds none of the caller's output open (a test runner waits for those to close).
   local caller=$$
-  (trap '' INT TERM; while kill -0 "$caller" 2>/dev/null; do sleep 1; done; cluster_stop "$dir") \
+  (trap '' INT TERM; while kill -0 "$caller" 2>/dev/null; do sleep 1; done
+    [ "$(cat "$dir/running" 2>/dev/null)" = "$caller" ] && cluster_stop "$dir") \
     </dev/null >/dev/null 2>&1 &
   for _ in $(seq 150); do
     [ "$(sinfo --noheader --format=%t 2>/dev/null)" = idle ] && return 0

@@ -342,6 +342,48 @@ TEST(Sweep, FailedRunIsReportedAndOthersFinish) {
   EXPECT_NE(read(log).find("told to fail"), std::string::npos);
 }
 
+// The status line names the running run's epochs and, once one is timed, an ETA.
+TEST(Sweep, StatusLineShowsEpochsAndEta) {
+  Scratch s;
+  FakeEnv env(s);
+  setenv("FAKE_SLEEP", "1.5", 1);  // the scheduler reads the run folder every 2 s
+  const std::string file = sweep_file(s, "  A: {agent.id: ddpg_her}\n", "1", 3);
+  ::testing::internal::CaptureStderr();
+  ASSERT_EQ(run_sweep(options(file, 1)), 0);
+  const std::string err = ::testing::internal::GetCapturedStderr();
+  EXPECT_NE(err.find("t: 1 run (0 already done, 0 to resume, 1 to start)"), std::string::npos) << err;
+  EXPECT_NE(err.find("[t] 0/1 done, 1 running, 0 failed, 0 pending | ETA ?"), std::string::npos) << err;
+  const size_t at = err.find("[t] 0/1 done, 1 running (");
+  ASSERT_NE(at, std::string::npos) << err;
+  const std::string line = err.substr(at, err.find('\n', at) - at);
+  EXPECT_TRUE(line.find("(1/3 epochs)") != std::string::npos || line.find("(2/3 epochs)") != std::string::npos)
+      << line;
+  EXPECT_NE(line.find(" | ETA "), std::string::npos) << line;
+  EXPECT_EQ(line.find("ETA ?"), std::string::npos) << line;
+  EXPECT_NE(err.find("t: 1 run, 1 done (0 earlier), 0 failed"), std::string::npos) << err;
+}
+
+// The ETA from the epochs timed so far.
+TEST(SweepEta, FromTheEpochsTimedSoFar) {
+  using State = RunClock::State;
+  // Resumed at 27 of 50 epochs, 3 epochs in 690 s, 100 s into the next: 20 epochs of 230 s left, 100 s spent.
+  const RunClock resumed{State::running, {27, 50}, {30, 50}, 790, 690};
+  const RunClock fresh{State::pending, {}, {}, 0, 0};  // not started: no config yet, the mean epoch count
+  EXPECT_DOUBLE_EQ(sweep_eta_s({resumed}, 1), 230.0 * 20 - 100);
+  EXPECT_DOUBLE_EQ(sweep_eta_s({resumed, fresh}, 1), 230.0 * 20 - 100 + 230.0 * 50);
+  EXPECT_DOUBLE_EQ(sweep_eta_s({resumed, fresh}, 2), (230.0 * 20 - 100 + 230.0 * 50) / 2);
+  // A run that finished in this sweep (resumed at 10 of 20, 1000 s) times the others' epochs at 100 s; a
+  // running run without an epoch yet has spent its time in its first.
+  const RunClock finished{State::finished, {10, 20}, {20, 20}, 1000, 0};
+  const RunClock first{State::running, {}, {0, 20}, 30, 0};
+  EXPECT_DOUBLE_EQ(sweep_eta_s({finished, fresh}, 1), 100.0 * 20);
+  EXPECT_DOUBLE_EQ(sweep_eta_s({finished, first, fresh}, 4), (100.0 * 20 - 30 + 100.0 * 20) / 2);
+  // Nothing timed yet: unknown; nothing left: 0.
+  EXPECT_EQ(sweep_eta_s({first, fresh}, 1), -1);
+  EXPECT_EQ(sweep_eta_s({finished}, 1), 0);
+  EXPECT_EQ(sweep_eta_s({}, 1), 0);
+}
+
 TEST(Sweep, InterruptThenRestartSkipsFinishedAndResumesTheRest) {
   Scratch s;
   FakeEnv env(s);

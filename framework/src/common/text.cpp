@@ -37,6 +37,10 @@ std::string duration_text(double s) {
   return buf;
 }
 
+std::string count_text(size_t n, const std::string &noun) {
+  return std::to_string(n) + " " + noun + (n == 1 ? "" : "s");
+}
+
 std::string join(const std::vector<std::string> &items, const char *sep) {
   std::string out;
   for (size_t k = 0; k < items.size(); ++k) out += (k ? sep : "") + items[k];

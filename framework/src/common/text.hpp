@@ -16,6 +16,9 @@ std::string fixed(double v, int decimals);
 // A wall time for people: "42s", "9m23s", "2h05m"; "?" for a negative or non-finite value.
 std::string duration_text(double seconds);
 
+// "1 run", "2 runs": n and the noun, with an s unless n is 1.
+std::string count_text(size_t n, const std::string &noun);
+
 // The items with `sep` between them: join({"a", "b"}) is "a, b".
 std::string join(const std::vector<std::string> &items, const char *sep = ", ");
 

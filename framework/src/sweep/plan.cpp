@@ -294,18 +294,23 @@ SweepPlan load_sweep(const SweepOptions &o) {
   return plan;
 }
 
-RunState run_state(const std::string &dir) {
+RunEpochs run_epochs(const std::string &dir) {
   const fs::path d = dir;
-  if (!fs::is_regular_file(d / "config.yaml")) return RunState::start;
+  RunEpochs e;
   try {
-    const YAML::Node cfg = YAML::LoadFile((d / "config.yaml").string());
-    const long long epochs = cfg["train"]["epochs"].as<long long>();
-    if (epochs > 0 && fs::is_regular_file(d / "progress.csv") &&
-        read_csv((d / "progress.csv").string()).rows.size() >= size_t(epochs))
-      return RunState::done;
+    if (!fs::is_regular_file(d / "config.yaml")) return e;
+    e.total = size_t(std::max(0LL, YAML::LoadFile((d / "config.yaml").string())["train"]["epochs"].as<long long>()));
+    if (fs::is_regular_file(d / "progress.csv")) e.done = read_csv((d / "progress.csv").string()).rows.size();
   } catch (const std::exception &) {
-    // An unreadable config or CSV: not finished; a checkpoint (if any) decides below.
+    // An unreadable config or CSV: what was read so far.
   }
+  return e;
+}
+
+RunState run_state(const std::string &dir) {
+  if (!fs::is_regular_file(fs::path(dir) / "config.yaml")) return RunState::start;
+  const RunEpochs e = run_epochs(dir);
+  if (e.total > 0 && e.done >= e.total) return RunState::done;
   std::string note;  // a damaged `latest` is --resume's to report
   return resume_candidates(dir, note).empty() ? RunState::start : RunState::resume;
 }

@@ -67,6 +67,9 @@ struct Slot {
   double wall_s = -1;
   int exit_code = -1, signal = 0;
   std::string reason;  // why it failed, when not an exit code
+  RunEpochs at_start, epochs;  // the folder's epochs when this sweep started the run, and when last looked at
+  double last_epoch_s = 0;     // when its latest epoch appeared, in seconds after the start
+  Clock::time_point looked;    // when its folder was last read
   std::string what() const { return run->setting + " / " + run->base_stem + " / seed " + std::to_string(run->seed); }
 };
 
@@ -140,7 +143,6 @@ struct Scheduler {
   int stop_signal = 0;             // the SIGINT/SIGTERM that stops the sweep, or 0
   Clock::time_point stopped_at;
   int escalated = 0;               // 1: SIGTERM sent after the grace time, 2: SIGKILL too
-  std::vector<double> finished_s;  // wall times of the runs that finished in this sweep, for the ETA
   size_t next = 0;                 // the next slot to start
 
   size_t count(Status st) const {
@@ -157,24 +159,50 @@ struct Scheduler {
     }
   }
 
-  // The time left: the mean wall time of the runs finished so far for each pending run and what remains of it
-  // for each running one, spread over the jobs.
+  // Each running run's epochs, read from its folder every few seconds (a row is an epoch).
+  void look_at_runs() {
+    for (Slot &s : slots) {
+      if (s.status != Status::running || seconds_since(s.looked) < 2) continue;
+      s.looked = Clock::now();
+      const RunEpochs e = run_epochs(s.run->dir);
+      if (e.done > s.epochs.done) s.last_epoch_s = seconds_since(s.started);
+      s.epochs = e;
+    }
+  }
+
   double eta_s() const {
-    if (finished_s.empty()) return -1;
-    double mean = 0;
-    for (double s : finished_s) mean += s;
-    mean /= double(finished_s.size());
-    const size_t running = count(Status::running), pending = count(Status::pending);
-    double left = double(pending) * mean;
-    for (const Slot &s : slots)
-      if (s.status == Status::running) left += std::max(0.0, mean - seconds_since(s.started));
-    return left / double(std::min<size_t>(size_t(o.jobs), running + pending));
+    std::vector<RunClock> runs;
+    for (const Slot &s : slots) {
+      RunClock r;
+      r.at_start = s.at_start;
+      r.now = s.epochs;
+      if (s.status == Status::pending) {
+        r.state = RunClock::State::pending;
+      } else if (s.status == Status::running) {
+        r.state = RunClock::State::running;
+        r.seconds = seconds_since(s.started);
+        r.last_epoch_s = s.last_epoch_s;
+      } else if (s.status == Status::done && s.wall_s >= 0) {
+        r.state = RunClock::State::finished;
+        r.seconds = s.wall_s;
+      } else {
+        continue;  // done before this sweep, failed or interrupted: nothing left, nothing timed
+      }
+      runs.push_back(r);
+    }
+    return sweep_eta_s(runs, o.jobs);
   }
 
   void show() {
     const size_t running = count(Status::running), pending = count(Status::pending);
+    std::vector<std::string> at;  // the running runs' epochs, "28/50", where their config says how many
+    for (const Slot &s : slots)
+      if (s.status == Status::running && s.epochs.total && at.size() < 4)
+        at.push_back(std::to_string(s.epochs.done) + "/" + std::to_string(s.epochs.total));
+    if (at.size() == 4 && running > 4) at.push_back("...");
     std::string counts = "[" + plan.name + "] " + std::to_string(count(Status::done)) + "/" +
-                         std::to_string(slots.size()) + " done, " + std::to_string(running) + " running, " +
+                         std::to_string(slots.size()) + " done, " + std::to_string(running) + " running" +
+                         (at.empty() ? "" : " (" + join(at) + " epochs)") + ", " +
                          std::to_string(count(Status::failed)) + " failed, " + std::to_string(pending) + " pending";
     if (count(Status::interrupted)) counts += ", " + std::to_string(count(Status::interrupted)) + " interrupted";
     const bool going = (running || pending) && !stop_signal;
@@ -187,7 +215,7 @@ struct Scheduler {
       if (s.status != Status::pending) continue;
       std::string error;
       s.pid = spawn(train_argv(binary, *s.run, s.action), s.run->dir, error);
-      s.started = Clock::now();
+      s.started = s.looked = Clock::now();
       if (s.pid < 0) {
         s.status = Status::failed;
         s.reason = error;
@@ -220,7 +248,7 @@ struct Scheduler {
     const double waited = seconds_since(stopped_at);
     const int next_sig = escalated == 0 ? SIGTERM : SIGKILL;
     if (waited <= o.stop_grace_s * (escalated == 0 ? 1 : 3)) return;
-    line.say(std::to_string(count(Status::running)) + " runs still running " + duration_text(waited) +
+    line.say(count_text(count(Status::running), "run") + " still running " + duration_text(waited) +
              " after the signal: sending " + (next_sig == SIGTERM ? "SIGTERM" : "SIGKILL"));
     signal_runs(next_sig);
     ++escalated;
@@ -229,6 +257,7 @@ struct Scheduler {
   // A run that ended: done only when it exited 0 with every epoch in its progress.csv.
   void finish(Slot &s, pid_t r, int st) {
     s.wall_s = seconds_since(s.started);
+    s.epochs = run_epochs(s.run->dir);
     if (r < 0) {
       s.status = Status::failed;
       s.reason = std::string("waitpid: ") + std::strerror(errno);
@@ -236,7 +265,6 @@ struct Scheduler {
       s.exit_code = WEXITSTATUS(st);
       if (s.exit_code == 0 && run_state(s.run->dir) == RunState::done) {
         s.status = Status::done;
-        finished_s.push_back(s.wall_s);
       } else if (s.exit_code == 0) {
         s.status = Status::failed;
         s.reason = "exited 0 but its progress.csv does not have every epoch of its config.yaml";
@@ -285,7 +313,7 @@ struct Scheduler {
                std::to_string(count(Status::pending)) + " not started; run the same command again to continue");
       return 128 + stop_signal;
     }
-    std::string text = plan.name + ": " + std::to_string(slots.size()) + " runs, " + std::to_string(done) + " done (" +
+    std::string text = plan.name + ": " + count_text(slots.size(), "run") + ", " + std::to_string(done) + " done (" +
                        std::to_string(earlier) + " earlier), " + std::to_string(failed) + " failed";
     for (const Slot &s : slots)
       if (s.status == Status::failed) text += "\n  failed: " + s.run->dir + "  (log: " + log_path(*s.run) + ")";
@@ -295,6 +323,36 @@ struct Scheduler {
 };
 
 }  // namespace
+
+double sweep_eta_s(const std::vector<RunClock> &runs, int jobs) {
+  using State = RunClock::State;
+  // The seconds per epoch of each run that finished one in this sweep, and the epoch counts configs give.
+  auto timed = [](const RunClock &r) { return r.now.done > r.at_start.done ? r.now.done - r.at_start.done : 0; };
+  auto own_rate = [&](const RunClock &r) {
+    return (r.state == State::finished ? r.seconds : r.last_epoch_s) / double(timed(r));
+  };
+  double rate = 0, total = 0;
+  size_t rated = 0, totalled = 0, left_runs = 0;
+  for (const RunClock &r : runs) {
+    if (r.state != State::pending && timed(r)) rate += own_rate(r), ++rated;
+    if (r.now.total) total += double(r.now.total), ++totalled;
+    if (r.state != State::finished) ++left_runs;
+  }
+  if (!left_runs) return 0;
+  if (!rated || !totalled) return -1;
+  rate /= double(rated);
+  total /= double(totalled);
+  double left = 0;
+  for (const RunClock &r : runs) {
+    if (r.state == State::finished) continue;
+    const double epochs = std::max(0.0, (r.now.total ? double(r.now.total) : total) - double(r.now.done));
+    const bool own = r.state == State::running && timed(r);
+    // A running run is partway into its next epoch: the time since its last one (or its start) is spent.
+    const double spent = r.state != State::running ? 0 : own ? r.seconds - r.last_epoch_s : r.seconds;
+    left += std::max(0.0, (own ? own_rate(r) : rate) * epochs - spent);
+  }
+  return left / double(std::min(size_t(std::max(1, jobs)), left_runs));
+}
 
 int run_sweep(const SweepOptions &o) {
   if (o.jobs < 1) throw ConfigError("--jobs " + std::to_string(o.jobs) + ": expected at least 1");
@@ -310,9 +368,10 @@ int run_sweep(const SweepOptions &o) {
     s.run = &plan.runs[k];
     s.action = run_state(s.run->dir);
     if (s.action == RunState::done) s.status = Status::done;
+    if (s.action != RunState::start) s.at_start = s.epochs = run_epochs(s.run->dir);
     ++n[int(s.action)];
   }
-  const std::string intro = plan.name + ": " + std::to_string(sch.slots.size()) + " runs (" + std::to_string(n[2]) +
+  const std::string intro = plan.name + ": " + count_text(sch.slots.size(), "run") + " (" + std::to_string(n[2]) +
                             " already done, " + std::to_string(n[1]) + " to resume, " + std::to_string(n[0]) +
                             " to start), " + std::to_string(o.jobs) + " at a time, into " + plan.out_dir;
   if (o.dry_run) {
@@ -335,6 +394,7 @@ int run_sweep(const SweepOptions &o) {
   SignalGuard signals;
   for (;;) {
     sch.start_pending();
+    sch.look_at_runs();
     sch.show();
     if (sch.count(Status::running) == 0 && (sch.stop_signal || sch.next >= sch.slots.size())) break;
     sch.take_signals(signals);

@@ -243,7 +243,7 @@ int submit_slurm(const SweepOptions &o) {
     ++n[int(states[k])];
     if (states[k] != RunState::done) indices.push_back(k);
   }
-  const std::string intro = plan.name + ": " + std::to_string(plan.runs.size()) + " runs (" + std::to_string(n[2]) +
+  const std::string intro = plan.name + ": " + count_text(plan.runs.size(), "run") + " (" + std::to_string(n[2]) +
                             " already done, " + std::to_string(still) + " still queued or running, " +
                             std::to_string(n[1]) + " to resume, " + std::to_string(n[0]) + " to start), into " +
                             plan.out_dir;

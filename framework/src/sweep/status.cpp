@@ -4,9 +4,7 @@
 #include <cstdio>
 #include <filesystem>
 
-#include <yaml-cpp/yaml.h>
-
-#include "run/progress.hpp"
+#include "common/text.hpp"
 #include "sweep/record.hpp"
 #include "sweep/slurm.hpp"
 #include "sweep/sweep.hpp"
@@ -16,18 +14,11 @@ namespace fs = std::filesystem;
 namespace aacher::host {
 namespace {
 
-// "2/5 epochs" from the run folder: progress.csv's rows and config.yaml's train.epochs ("-" before it started).
+// "2/5 epochs" from the run folder ("-" before it started).
 std::string epochs_text(const std::string &dir) {
-  const fs::path d = dir;
-  if (!fs::is_regular_file(d / "config.yaml")) return "-";
-  std::string total = "?";
-  size_t rows = 0;
-  try {
-    total = std::to_string(YAML::LoadFile((d / "config.yaml").string())["train"]["epochs"].as<long long>());
-    if (fs::is_regular_file(d / "progress.csv")) rows = read_csv((d / "progress.csv").string()).rows.size();
-  } catch (const std::exception &) {
-  }
-  return std::to_string(rows) + "/" + total + " epochs";
+  if (!fs::is_regular_file(fs::path(dir) / "config.yaml")) return "-";
+  const RunEpochs e = run_epochs(dir);
+  return std::to_string(e.done) + "/" + (e.total ? std::to_string(e.total) : "?") + " epochs";
 }
 
 struct RunStatus {
@@ -91,9 +82,9 @@ int sweep_status(const SweepOptions &o) {
     statuses.push_back(run_status(r, rec == records.end() ? nullptr : &rec->second, slurm));
     ++counts[statuses.back().state];
   }
-  std::printf("%s: %zu runs in %s: %zu done, %zu running, %zu failed, %zu pending\n", plan.name.c_str(),
-              plan.runs.size(), plan.out_dir.c_str(), counts["done"], counts["running"], counts["failed"],
-              counts["pending"]);
+  std::printf("%s: %s in %s: %zu done, %zu running, %zu failed, %zu pending\n", plan.name.c_str(),
+              count_text(plan.runs.size(), "run").c_str(), plan.out_dir.c_str(), counts["done"], counts["running"],
+              counts["failed"], counts["pending"]);
   for (size_t k = 0; k < plan.runs.size(); ++k) {
     const SweepRun &r = plan.runs[k];
     const RunStatus &s = statuses[k];

@@ -39,11 +39,29 @@ struct SweepPlan {
 // and the field.
 SweepPlan load_sweep(const std::string &file, int seeds = 0, const std::string &out_dir = "");
 
+// A run folder's epochs: progress.csv's rows and config.yaml's train.epochs (0 for what cannot be read).
+struct RunEpochs {
+  size_t done = 0, total = 0;
+};
+RunEpochs run_epochs(const std::string &dir);
+
 // What a run folder holds: its progress.csv has every epoch its config.yaml asks for (done), it has a checkpoint
 // (resume), or neither (start).
 enum class RunState { start, resume, done };
 RunState run_state(const std::string &dir);
 const char *action_name(RunState s);  // start, resume, skip
+
+// One run as the sweep's ETA sees it.
+struct RunClock {
+  enum class State { pending, running, finished } state = State::pending;
+  RunEpochs at_start, now;  // the run folder's epochs when this sweep started the run, and now
+  double seconds = 0;       // running: since it started; finished: its wall time
+  double last_epoch_s = 0;  // running: when its latest epoch appeared, in seconds after its start
+};
+
+// The seconds left for the pending and running runs, `jobs` at a time: the seconds per epoch timed so far (a
+// running run's own, else the mean over the runs) times the epochs left; -1 until an epoch has been timed.
+double sweep_eta_s(const std::vector<RunClock> &runs, int jobs);
 
 // The arguments after the binary that start the run (`train BASE --set ... --run-dir DIR`), or resume it
 // (`train --resume DIR`).
