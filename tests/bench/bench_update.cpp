@@ -6,6 +6,8 @@
 //   BM_Update   one update = one HER batch sampled, critic + actor gradients, both Adam steps; Push-sized inputs
 //               (obs 25, goal 3, action 4), batch 256, 3 x 256 hidden with LayerNorm; A1C1, A10C10, A20C20 on
 //               1 and 2 threads; the bf16 rows only where the CPU has avx512_bf16
+//   BM_UpdateBaselines  the same for baselines' regime in one process (configs/baselines/*.yaml): DDPG+HER,
+//               batch 4864, no LayerNorm; 1 and 2 threads
 //   BM_Act      one act() on 2 observations, as in a rollout
 // On a shared machine run it with repetitions and read the _min rows:
 //   bench_update --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
@@ -80,14 +82,17 @@ EnvShape push_env() {
   return env;
 }
 
-// A learner with 20 random episodes stored.
-std::unique_ptr<Learner> make_learner(uint32_t members, uint32_t threads, Matmul matmul, aacher_goal_reward *reward) {
+// A learner with 20 random episodes stored. batch 0: the paper's defaults (batch 256, 3 x 256, LayerNorm); else
+// baselines' (that batch, no LayerNorm).
+std::unique_ptr<Learner> make_learner(uint32_t members, uint32_t threads, Matmul matmul, aacher_goal_reward *reward,
+                                      uint32_t batch = 0) {
   reward->goal_dim = kGoal;
   reward->compute_reward = reward_fn;
-  LearnerConfig cfg;  // paper defaults: batch 256, 3 x 256, LayerNorm
+  LearnerConfig cfg;
   cfg.actors = cfg.critics = members;
   cfg.threads = threads;
   cfg.matmul = matmul;
+  if (batch) cfg.batch_size = batch, cfg.layernorm = false;
   auto learner = std::make_unique<Learner>(members == 1 ? "ddpg_her" : "aacher", cfg, push_env(), reward, 1);
   Rng rng(2);
   std::vector<float> obs((kT + 1) * kObs), ag((kT + 1) * kGoal), g(kT * kGoal), u(kT * kAction);
@@ -115,6 +120,17 @@ void BM_Update(benchmark::State &state) {
   for (auto _ : state) learner->train(1);
   state.SetItemsProcessed(state.iterations());  // items_per_second = updates/s
   report(state, update_flops(learner->config(), learner->env()), threads, bf16);
+}
+
+// Baselines' 19 workers in one process (configs/baselines/*.yaml): DDPG+HER, batch 4864 = 19 x 256, no LayerNorm.
+void BM_UpdateBaselines(benchmark::State &state) {
+  const uint32_t threads = uint32_t(state.range(0));
+  aacher_goal_reward reward{};
+  auto learner = make_learner(1, threads, Matmul::fp32, &reward, 4864);
+  learner->train(2);
+  for (auto _ : state) learner->train(1);
+  state.SetItemsProcessed(state.iterations());
+  report(state, update_flops(learner->config(), learner->env()), threads, false);
 }
 
 void BM_Act(benchmark::State &state) {
@@ -170,6 +186,12 @@ BENCHMARK(BM_Update)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     // On a loaded machine the fastest repetition is the best estimate of the unloaded time.
+    ->ComputeStatistics("min", [](const std::vector<double> &v) { return *std::min_element(v.begin(), v.end()); });
+BENCHMARK(BM_UpdateBaselines)
+    ->ArgName("threads")
+    ->DenseRange(1, 2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
     ->ComputeStatistics("min", [](const std::vector<double> &v) { return *std::min_element(v.begin(), v.end()); });
 BENCHMARK(BM_Act)->ArgNames({"members", "threads"})->Args({1, 1})->Args({10, 1})->Args({10, 2})->Unit(benchmark::kMicrosecond)->UseRealTime();
 
