@@ -174,7 +174,7 @@ TEST(LoadSweep, RepoSweepFiles) {
       EXPECT_FALSE(load_sweep(f.path().string()).runs.empty());
       ++files;
     }
-  EXPECT_GE(files, 7u);
+  EXPECT_GE(files, 9u);
   const SweepPlan adcp = load_sweep((dir / "aubo_reach_adcp.yaml").string());
   EXPECT_EQ(adcp.settings, (std::vector<std::string>{"DDPG+HER", "A1C3", "A3C1", "A3C3", "A5C5", "A10C10", "A20C20"}));
   EXPECT_EQ(adcp.runs.size(), 7u * 20u);
