@@ -35,6 +35,21 @@ using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
+// The time a timing bound allows on top of the bridge's own deadlines (scheduling, the emulator's replies):
+// three times as much under AddressSanitizer, which slows every call.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr double kSlackScale = 3;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+constexpr double kSlackScale = 3;
+#else
+constexpr double kSlackScale = 1;
+#endif
+#else
+constexpr double kSlackScale = 1;
+#endif
+double slack(double s) { return kSlackScale * s; }
+
 // The emulator as a child process; its port is read from the first line it prints (with --state-port, the
 // stream's port from the second).
 struct Emulator {
@@ -293,13 +308,13 @@ TEST_P(BridgeFault, StopsReportsTheReasonAndRecoversAtTheNextReset) {
   EXPECT_NE(e.info.find("\"reason\""), std::string::npos) << e.info;
   EXPECT_NE(e.info.find(c.reason), std::string::npos) << e.info;
   // One deadline for the failing request, one for the stop (stop_timeout_s 0.5), one control period: never a hang.
-  EXPECT_LT(took, 0.2 + 0.5 + 0.05 + 0.3) << e.info;
+  EXPECT_LT(took, 0.2 + 0.5 + 0.05 + slack(0.3)) << e.info;
   EXPECT_NE(e.step(a), AACHER_OK);  // the episode is over
   if (c.blocks_reset) {
     const auto t1 = Clock::now();
     EXPECT_NE(e.reset(4), AACHER_OK);
     EXPECT_NE(e.error.find(c.reason), std::string::npos) << e.error;
-    EXPECT_LT(seconds_since(t1), 2.0);
+    EXPECT_LT(seconds_since(t1), slack(2.0));
   }
   expect_recovery_after_clear(e, emu, a);
 }
@@ -361,13 +376,13 @@ TEST(Bridge, AStalledStateStreamStopsTheArmAndRecoversAtTheNextReset) {
   EXPECT_LE(steps, 2);
   EXPECT_LE(emu.count("servo"), sent_before + 2);
   EXPECT_GT(emu.stops(), stops_before);
-  EXPECT_LT(seconds_since(t0), 0.15 + 0.5 + 0.1);
+  EXPECT_LT(seconds_since(t0), 0.15 + 0.5 + slack(0.1));
   EXPECT_NE(e.step(a), AACHER_OK);  // the episode is over
   const auto t1 = Clock::now();
   EXPECT_NE(e.reset(4), AACHER_OK);
   EXPECT_NE(e.error.find("state stream"), std::string::npos) << e.error;
   EXPECT_NE(e.error.find("no sample within"), std::string::npos) << e.error;
-  EXPECT_LT(seconds_since(t1), 1.5);
+  EXPECT_LT(seconds_since(t1), slack(1.5));
   expect_recovery_after_clear(e, emu, a);
 }
 
@@ -450,7 +465,7 @@ TEST(Bridge, NoControllerGivesAClearErrorWithinTheConnectTimeout) {
   const auto t0 = Clock::now();
   EXPECT_EQ(e.reset(), AACHER_IO_ERROR);
   EXPECT_NE(e.error.find("cannot connect to 127.0.0.1:"), std::string::npos) << e.error;
-  EXPECT_LT(seconds_since(t0), 1.5);
+  EXPECT_LT(seconds_since(t0), 0.5 + slack(1.0));
 }
 
 // A peer that accepts and then streams bytes without ever ending a line: the line cap ends it, not memory.
@@ -477,7 +492,7 @@ TEST(Bridge, APeerThatNeverEndsALineIsCutOff) {
   const auto t0 = Clock::now();
   EXPECT_EQ(e.reset(), AACHER_IO_ERROR);
   EXPECT_NE(e.error.find("longer than 1048576 bytes"), std::string::npos) << e.error;
-  EXPECT_LT(seconds_since(t0), 2.5);
+  EXPECT_LT(seconds_since(t0), 2.0 + slack(0.5));
   kill(pid, SIGTERM);
   waitpid(pid, nullptr, 0);
 }
@@ -627,7 +642,7 @@ TEST(Bridge, TheStopKeepsItsDeadlineOnASilentController) {
   const double took = seconds_since(t0);
   EXPECT_TRUE(e.r.truncated);
   EXPECT_GT(took, 0.2 + 0.3 - 0.02);
-  EXPECT_LT(took, 0.2 + 0.3 + 0.15);
+  EXPECT_LT(took, 0.2 + 0.3 + slack(0.15));
   EXPECT_EQ(emu.stops(), 2u);
 }
 
