@@ -353,11 +353,11 @@ TEST(Sweep, StatusLineShowsEpochsAndEta) {
   const std::string err = ::testing::internal::GetCapturedStderr();
   EXPECT_NE(err.find("t: 1 run (0 already done, 0 to resume, 1 to start)"), std::string::npos) << err;
   EXPECT_NE(err.find("[t] 0/1 done, 1 running, 0 failed, 0 pending | ETA ?"), std::string::npos) << err;
-  const size_t at = err.find("[t] 0/1 done, 1 running (");
+  // The first line after an epoch was timed (on a slow machine an earlier one may say 0/3, with ETA ?).
+  size_t at = err.find("[t] 0/1 done, 1 running (1/3 epochs)");
+  if (at == std::string::npos) at = err.find("[t] 0/1 done, 1 running (2/3 epochs)");
   ASSERT_NE(at, std::string::npos) << err;
   const std::string line = err.substr(at, err.find('\n', at) - at);
-  EXPECT_TRUE(line.find("(1/3 epochs)") != std::string::npos || line.find("(2/3 epochs)") != std::string::npos)
-      << line;
   EXPECT_NE(line.find(" | ETA "), std::string::npos) << line;
   EXPECT_EQ(line.find("ETA ?"), std::string::npos) << line;
   EXPECT_NE(err.find("t: 1 run, 1 done (0 earlier), 0 failed"), std::string::npos) << err;
