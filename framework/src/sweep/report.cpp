@@ -10,6 +10,7 @@
 
 #include "aacher/file_io.hpp"
 #include "common/config_error.hpp"
+#include "common/text.hpp"
 #include "sweep/report_data.hpp"
 
 namespace fs = std::filesystem;
@@ -73,7 +74,7 @@ CellEpochs cell_epochs(const Table &t, long long epoch) {
 
 std::string md_intro(const Table &t, const ReportOptions &o, const CellEpochs &at) {
   std::string md = "# Results: " + o.dir + "\n\n";
-  md += std::to_string(t.runs.size()) + " runs. Each cell: our mean over seeds \u00b1 standard error at epoch " +
+  md += count_text(t.runs.size(), "run") + ". Each cell: our mean over seeds \u00b1 standard error at epoch " +
         std::to_string(at.main) + (o.epoch >= 0 ? "" : " (the last epoch every seed of the cell reached)") +
         (at.mixed ? ", cells marked @E at epoch E instead" : "");
   if (!t.reference) return md + ".\n";
@@ -336,8 +337,9 @@ int run_report(const ReportOptions &o) {
   if (ec) throw std::runtime_error("cannot create '" + out_dir + "': " + ec.message());
   write_summary_csv(table, out_dir);
   write_summary_md(table, o, window, out_dir);
-  std::printf("report: %zu runs in %zu groups -> %s, %s\n", table.runs.size(), table.groups.size(),
-              (fs::path(out_dir) / "summary.csv").c_str(), (fs::path(out_dir) / "summary.md").c_str());
+  std::printf("report: %s in %s -> %s, %s\n", count_text(table.runs.size(), "run").c_str(),
+              count_text(table.groups.size(), "group").c_str(), (fs::path(out_dir) / "summary.csv").c_str(),
+              (fs::path(out_dir) / "summary.md").c_str());
   if (o.plots) write_plots(table, out_dir);
   return 0;
 }
