@@ -6,8 +6,10 @@ if(TARGET aubo_bridge AND TARGET aubo_emulator)
   target_include_directories(test_bridge PRIVATE ${PROJECT_SOURCE_DIR}/environments/aubo_bridge)
   target_link_libraries(test_bridge PRIVATE aacher_sdk aubo_capsules nlohmann_json::nlohmann_json GTest::gtest_main
                                             Threads::Threads ${CMAKE_DL_LIBS})
+  # SLACK_SCALE: the sanitizers slow every call, so the timing bounds' slack is three times as large there.
   target_compile_definitions(test_bridge PRIVATE BRIDGE_PLUGIN="$<TARGET_FILE:aubo_bridge>"
-                                                 AUBO_EMULATOR="$<TARGET_FILE:aubo_emulator>")
+                                                 AUBO_EMULATOR="$<TARGET_FILE:aubo_emulator>"
+                                                 SLACK_SCALE=$<IF:$<BOOL:${AACHER_SANITIZE}>,3,1>)
   add_dependencies(test_bridge aubo_bridge aubo_emulator)
   gtest_discover_tests(test_bridge TEST_PREFIX "bridge." DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)
 

@@ -36,19 +36,8 @@ using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 // The time a timing bound allows on top of the bridge's own deadlines (scheduling, the emulator's replies):
-// three times as much under AddressSanitizer, which slows every call.
-#if defined(__SANITIZE_ADDRESS__)
-constexpr double kSlackScale = 3;
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-constexpr double kSlackScale = 3;
-#else
-constexpr double kSlackScale = 1;
-#endif
-#else
-constexpr double kSlackScale = 1;
-#endif
-double slack(double s) { return kSlackScale * s; }
+// three times as much in a sanitizer build (SLACK_SCALE, from CMake's AACHER_SANITIZE).
+double slack(double s) { return SLACK_SCALE * s; }
 
 // The emulator as a child process; its port is read from the first line it prints (with --state-port, the
 // stream's port from the second).

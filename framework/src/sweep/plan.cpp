@@ -309,8 +309,7 @@ RunEpochs run_epochs(const std::string &dir) {
 
 RunState run_state(const std::string &dir) {
   if (!fs::is_regular_file(fs::path(dir) / "config.yaml")) return RunState::start;
-  const RunEpochs e = run_epochs(dir);
-  if (e.total > 0 && e.done >= e.total) return RunState::done;
+  if (run_epochs(dir).complete()) return RunState::done;
   std::string note;  // a damaged `latest` is --resume's to report
   return resume_candidates(dir, note).empty() ? RunState::start : RunState::resume;
 }

@@ -263,7 +263,7 @@ struct Scheduler {
       s.reason = std::string("waitpid: ") + std::strerror(errno);
     } else if (WIFEXITED(st)) {
       s.exit_code = WEXITSTATUS(st);
-      if (s.exit_code == 0 && run_state(s.run->dir) == RunState::done) {
+      if (s.exit_code == 0 && s.epochs.complete()) {
         s.status = Status::done;
       } else if (s.exit_code == 0) {
         s.status = Status::failed;

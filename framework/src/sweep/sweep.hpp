@@ -42,6 +42,7 @@ SweepPlan load_sweep(const std::string &file, int seeds = 0, const std::string &
 // A run folder's epochs: progress.csv's rows and config.yaml's train.epochs (0 for what cannot be read).
 struct RunEpochs {
   size_t done = 0, total = 0;
+  bool complete() const { return total > 0 && done >= total; }
 };
 RunEpochs run_epochs(const std::string &dir);
 
