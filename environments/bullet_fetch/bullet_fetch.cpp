@@ -24,6 +24,7 @@ constexpr double kDt = kSubsteps * kSubstep;
 constexpr uint32_t kMaxSteps = 50;
 constexpr double kMaxDisplacement = 0.05;  // metres per step at |action| = 1
 constexpr double kTableTop = 0.4;
+constexpr double kPuckTableFriction = 0.1;  // Gymnasium's slide.xml: table and puck 0.1
 constexpr double kMaxLead = 0.05;  // how far the commanded grip position may run ahead of the gripper, metres
 // The box the commanded grip position stays in: above the table (fingertips 2 mm clear) and within reach.
 const Eigen::Vector3d kWorkspaceLow(1.05, 0.3, kTableTop + 0.022), kWorkspaceHigh(1.6, 1.2, 0.95);
@@ -168,8 +169,16 @@ class FetchEnv : public sdk::GoalEnv, public sdk::Renderable {
     spec.has_object = task.has_object;
     spec.cylinder = task.puck;
     spec.object_half = task.puck ? Eigen::Vector3d(0.025, 0.025, 0.02) : Eigen::Vector3d(0.025, 0.025, 0.025);
-    spec.object_friction =
-        task.puck ? 0.2 : 1.0;  // times the table's 0.5: puck 0.1 (slides), box 0.5 (slides, not tips)
+    // Bullet multiplies the two bodies' coefficients (robot 1.0). Box 1.0 on a 0.5 table: box-table 0.5, so a
+    // box pushed on its side slides rather than tips. The puck slides on the table at 0.1 whatever its own
+    // coefficient, which is also the fingers' on it (Gymnasium's MuJoCo takes the larger of the two: 1.0).
+    if (task.puck) {
+      spec.object_friction = s.get_float("puck_friction");
+      spec.table_friction = kPuckTableFriction / spec.object_friction;
+    } else {
+      spec.object_friction = 1.0;
+      spec.table_friction = 0.5;
+    }
     spec.table_centre = task.table_centre;
     spec.table_half = task.table_half;
     spec.robot_base = base_;
@@ -390,12 +399,15 @@ class FetchEnv : public sdk::GoalEnv, public sdk::Renderable {
 
 const char *const kRewardTypes[] = {"sparse", "dense"};
 
+// The settings of every task; FetchSlide takes one more, its puck's friction.
 const aacher_param *params() {
   static const aacher_param p[] = {
       sdk::param_string("reward_type", "sparse", kRewardTypes, 2,
                         "sparse: -(d > distance_threshold); dense: -d (d in metres)"),
       sdk::param_float("distance_threshold", 0.05, 1e-4, 1.0, "goal distance counted as success, metres"),
       sdk::param_string("urdf", AACHER_FETCH_URDF, nullptr, 0, "the Fetch-like arm description (URDF with meshes)"),
+      sdk::param_float("puck_friction", 1.0, 0.1, 2.0,
+                       "the puck's friction coefficient, so the fingers' on it; puck-table stays 0.1"),
   };
   return p;
 }
@@ -409,7 +421,7 @@ const sdk::Registry &registry() {
       d.version = "0.1.0";
       d.description = t.description;
       d.params = params();
-      d.param_count = 3;
+      d.param_count = t.puck ? 4 : 3;
       reg.add_env(d, [&t](const aacher_host *, const sdk::Settings &s) { return std::make_unique<FetchEnv>(t, s); });
     }
     return reg;

@@ -46,7 +46,6 @@ bool is_site(const RobotModel &m, int link) {
 constexpr int kStaticGroup = btBroadphaseProxy::StaticFilter;
 constexpr int kDynamicGroup = btBroadphaseProxy::DefaultFilter;
 constexpr double kRobotFriction = 1.0;
-constexpr double kTableFriction = 0.5;  // Bullet multiplies frictions: box-table 0.5, puck-table 0.1
 
 }  // namespace
 
@@ -392,7 +391,7 @@ void Scene::start(const SceneStart &s) {
     btRigidBody::btRigidBodyConstructionInfo ci(0, nullptr, table_shape_);
     ci.m_startWorldTransform.setIdentity();
     ci.m_startWorldTransform.setOrigin(bt(spec_.table_centre));
-    ci.m_friction = btScalar(kTableFriction);
+    ci.m_friction = btScalar(spec_.table_friction);
     w->table = std::make_unique<btRigidBody>(ci);
     w->world.addRigidBody(w->table.get(), kStaticGroup, btBroadphaseProxy::AllFilter ^ kStaticGroup);
   }

@@ -45,6 +45,7 @@ struct SceneSpec {
   Eigen::Vector3d object_half{0.025, 0.025, 0.025};  // box half extents; puck: radius, radius, half-height
   double object_mass = 2.0;
   double object_friction = 1.0;
+  double table_friction = 0.5;  // Bullet multiplies the two bodies' coefficients
   Eigen::Vector3d table_centre{1.3, 0.75, 0.2};
   Eigen::Vector3d table_half{0.25, 0.35, 0.2};
   Eigen::Isometry3d robot_base = Eigen::Isometry3d::Identity();

@@ -158,12 +158,17 @@ TEST(Plugin, ListsFourTasksWithSettings) {
     ASSERT_NE(d, nullptr) << id;
     EXPECT_STREQ(d->kind, AACHER_KIND_ENV);
     EXPECT_STREQ(d->interface_id, AACHER_ENV_INTERFACE);
-    ASSERT_EQ(d->param_count, 3u);
+    const bool slide = std::string(id) == "FetchSlide";
+    ASSERT_EQ(d->param_count, slide ? 4u : 3u);
     EXPECT_STREQ(d->params[0].key, "reward_type");
     EXPECT_STREQ(d->params[0].default_value.s, "sparse");
     EXPECT_STREQ(d->params[1].key, "distance_threshold");
     EXPECT_DOUBLE_EQ(d->params[1].default_value.f, 0.05);
     EXPECT_STREQ(d->params[2].key, "urdf");
+    if (slide) {
+      EXPECT_STREQ(d->params[3].key, "puck_friction");
+      EXPECT_DOUBLE_EQ(d->params[3].default_value.f, 1.0);
+    }
     EXPECT_EQ(d->flags & AACHER_FLAG_NONDETERMINISTIC, 0u);
   }
 }
@@ -477,10 +482,46 @@ TEST(Scripted, SlideSucceedsOnAFractionOfSeeds) {
     moved += dist_xy(env.object(), start) > 0.2f;
   }
   EXPECT_GE(moved, n * 3 / 4) << "the puck should really slide";
-  // Measured 4/20 (5/20 with the upper-arm roll at 100 N m): the gripper's flat, fixed-yaw fingers push a
-  // round puck off the line for diagonal goals.
+  // Measured 3/20 (4/20 at puck_friction 0.2, 5/20 with the upper-arm roll at 100 N m): the gripper's flat,
+  // fixed-yaw fingers push a round puck off the line for diagonal goals.
   EXPECT_GE(ok, 3) << ok << "/" << n;
   std::printf("scripted slide success %d/%d, puck slid > 0.2 m in %d\n", ok, n, moved);
+}
+
+// The fingers strike the puck along x while also moving sideways (45 degrees); their friction on it
+// (`puck_friction`) drags it sideways during the strike. Returns the puck's path angle from x in degrees, per seed.
+std::vector<double> slide_strike_angles(const char *puck_friction) {
+  Env env("FetchSlide", {{"puck_friction", puck_friction}});
+  std::vector<double> angles;
+  for (uint64_t s = 0; s < 8; ++s) {
+    env.reset(s);
+    const V3 p0 = env.object();
+    const V3 above{p0[0] - 0.09f, p0[1], p0[2] + 0.06f}, down{p0[0] - 0.09f, p0[1], p0[2] + 0.01f},
+        behind{p0[0] - 0.045f, p0[1], p0[2] + 0.01f};
+    for (const V3 &target : {above, down, behind})
+      for (int k = 0; k < 12; ++k) env.step(towards(env.grip(), target, -1));
+    EXPECT_LT(dist_xy(env.object(), p0), 0.005f) << "seed " << s << ": the puck moved while lining up";
+    for (int k = 0; k < 6; ++k) env.step({0.4f, 0.4f, 0, -1});
+    const V3 p1 = env.object();
+    angles.push_back(std::atan2(p1[1] - p0[1], p1[0] - p0[0]) * 180.0 / M_PI);
+  }
+  return angles;
+}
+
+TEST(Contact, FingersDragThePuckByItsFriction) {
+  const std::vector<double> low = slide_strike_angles("0.2"), high = slide_strike_angles("1.0");
+  double mean = 0;
+  int more = 0;
+  for (size_t k = 0; k < low.size(); ++k) {
+    mean += (high[k] - low[k]) / double(low.size());
+    more += high[k] > low[k];
+  }
+  // Measured: 8 of 8 seeds, 4.2 degrees more on average (a small effect: a disc turns a third of a rim impulse
+  // into spin).
+  std::printf("puck path under a 45-degree strike: %d of %zu seeds go more sideways at puck_friction 1.0 than 0.2, "
+              "by %.1f degrees on average\n", more, low.size(), mean);
+  EXPECT_GE(more, 6);
+  EXPECT_GT(mean, 1.0);
 }
 
 // PickAndPlace's finger command is relative, as Gymnasium's finger position actuators are: each finger's target is its
