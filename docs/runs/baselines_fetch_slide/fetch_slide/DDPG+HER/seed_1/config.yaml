@@ -5,7 +5,7 @@ env:
   reward_type: sparse
   distance_threshold: 0.05
   urdf: robots/fetch/fetch.urdf
-  puck_friction: 0.2
+  puck_friction: 1.0
 agent:
   id: ddpg_her
   hidden: 256
