@@ -52,11 +52,11 @@ def main():
     if args.episodes < 1:
         sys.exit(f"pick_and_place_lift: --episodes must be at least 1, got {args.episodes}")
 
-    env = aacher.make("FetchPickAndPlace", **({"urdf": args.urdf} if args.urdf else {}))
-    agent = aacher.make_agent("ddpg_her", env, layernorm=args.layernorm, buffer_size=args.buffer_size)
-    try:
+    try:  # a bad setting raises aacher.ConfigError (a ValueError), a plugin's or a load's failure RuntimeError
+        env = aacher.make("FetchPickAndPlace", **({"urdf": args.urdf} if args.urdf else {}))
+        agent = aacher.make_agent("ddpg_her", env, layernorm=args.layernorm, buffer_size=args.buffer_size)
         agent.load(args.checkpoint)
-    except RuntimeError as e:
+    except (ValueError, RuntimeError) as e:
         sys.exit(f"pick_and_place_lift: {e}")
 
     test = np.array([episode(env, agent, s, False) for s in aacher.eval_seeds(7, args.episodes)])

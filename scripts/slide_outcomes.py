@@ -55,7 +55,7 @@ def main():
         settings["urdf"] = args.urdf
     if args.puck_friction is not None:
         settings["puck_friction"] = args.puck_friction
-    try:  # a bad setting raises aacher.ConfigError (a ValueError), a failed load RuntimeError
+    try:  # a bad setting raises aacher.ConfigError (a ValueError), a plugin's or a load's failure RuntimeError
         env = aacher.make("FetchSlide", **settings)
         agent = aacher.make_agent("ddpg_her", env, layernorm=False, buffer_size=args.buffer_size)
         agent.load(args.checkpoint)

@@ -2,32 +2,25 @@
 table and in the air add up, as do its failed air-goal episodes split by what went wrong, and a checkpoint it
 cannot load is an error naming the file, not a traceback."""
 
-import os
 import re
-import subprocess
-import sys
 import tempfile
 import unittest
 
-import aacher
+import checkpoint_script
+from checkpoint_script import run
 
-SCRIPT = os.path.join(os.path.dirname(__file__), "..", "..", "scripts", "pick_and_place_lift.py")
+SCRIPT = "pick_and_place_lift.py"
 EPISODES = 6
 
 
-def run(*args):
-    return subprocess.run([sys.executable, SCRIPT, *args], capture_output=True, text=True)
+class PickAndPlaceLift(checkpoint_script.Errors, unittest.TestCase):
+    SCRIPT = SCRIPT
 
-
-class PickAndPlaceLift(unittest.TestCase):
     def test_counts_add_up(self):
-        env = aacher.make("FetchPickAndPlace")
-        agent = aacher.make_agent("ddpg_her", env, seed=1, layernorm=False)
         with tempfile.TemporaryDirectory() as tmp:
-            path = os.path.join(tmp, "untrained.agent")
-            agent.save(path)
+            path = checkpoint_script.untrained_checkpoint("FetchPickAndPlace", tmp)
             # with one episode one of the two goal groups is empty: it prints its count and no rates
-            outs = {n: run(path, "--episodes", str(n)) for n in (1, EPISODES)}
+            outs = {n: run(SCRIPT, path, "--episodes", str(n)) for n in (1, EPISODES)}
         for n, out in outs.items():
             self.assertEqual(out.returncode, 0, out.stderr)
             counts = [int(c) for c in re.findall(r"^test, goal .*?: (\d+) episodes(?:, success [01]\.\d{3}|$)",
@@ -42,15 +35,10 @@ class PickAndPlaceLift(unittest.TestCase):
             self.assertEqual(int(failed[1]), sum(int(c) for c in failed.groups()[1:]))
             self.assertRegex(out.stdout, rf"explore: {n} episodes, box raised > 2 cm in [01]\.\d{{3}}")
 
-    def test_bad_episode_count(self):
-        out = run("/nonexistent/epoch_0001.agent", "--episodes", "0")
+    def test_bad_urdf(self):
+        out = run(SCRIPT, "/nonexistent/epoch_0001.agent", "--urdf", "/nonexistent/fetch.urdf")
         self.assertEqual(out.returncode, 1)
-        self.assertIn("--episodes must be at least 1, got 0", out.stderr)
-
-    def test_missing_checkpoint(self):
-        out = run("/nonexistent/epoch_0001.agent")
-        self.assertEqual(out.returncode, 1)
-        self.assertIn("/nonexistent/epoch_0001.agent", out.stderr)
+        self.assertIn("/nonexistent/fetch.urdf", out.stderr)
         self.assertNotIn("Traceback", out.stderr)
 
 

@@ -1,0 +1,40 @@
+"""What the tests of the scripts that play a saved agent (scripts/pick_and_place_lift.py and slide_outcomes.py)
+share: running one, an untrained agent's checkpoint to run it on, and the errors every such script must give."""
+
+import os
+import subprocess
+import sys
+
+import aacher
+
+
+def run(script, *args):
+    """Runs scripts/<script> with the given arguments; returns the finished process."""
+    path = os.path.join(os.path.dirname(__file__), "..", "..", "scripts", script)
+    return subprocess.run([sys.executable, path, *args], capture_output=True, text=True)
+
+
+def untrained_checkpoint(env_id, folder):
+    """Saves an untrained DDPG+HER agent (seed 1, no LayerNorm) for env_id into folder; returns the file's path."""
+    agent = aacher.make_agent("ddpg_her", aacher.make(env_id), seed=1, layernorm=False)
+    path = os.path.join(folder, "untrained.agent")
+    agent.save(path)
+    return path
+
+
+class Errors:
+    """Mixed into a unittest.TestCase whose SCRIPT names the script: bad arguments exit 1 with a message, and a
+    checkpoint it cannot load is an error naming the file, not a traceback."""
+
+    SCRIPT = None
+
+    def test_bad_episode_count(self):
+        out = run(self.SCRIPT, "/nonexistent/epoch_0001.agent", "--episodes", "0")
+        self.assertEqual(out.returncode, 1)
+        self.assertIn("--episodes must be at least 1, got 0", out.stderr)
+
+    def test_missing_checkpoint(self):
+        out = run(self.SCRIPT, "/nonexistent/epoch_0001.agent")
+        self.assertEqual(out.returncode, 1)
+        self.assertIn("/nonexistent/epoch_0001.agent", out.stderr)
+        self.assertNotIn("Traceback", out.stderr)
