@@ -11,6 +11,7 @@ pkgs=(
   python3-dev python3-numpy pybind11-dev
   ffmpeg  # aacher render: encodes the frames as GIF or MP4
   clang-14 libclang-rt-14-dev  # the libFuzzer targets of tests/fuzz
+  libmujoco-dev  # plugins/mujoco_fetch: Gymnasium-Robotics' own Fetch models, the reference for the Bullet tasks
 )
 missing=()
 for p in "${pkgs[@]}"; do

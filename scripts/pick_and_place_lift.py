@@ -8,7 +8,7 @@ it. Then runs episodes with the agent's training exploration and counts how ofte
 start, which bounds how many hindsight goals in the air the replay buffer gets.
 
   PYTHONPATH=build/python /usr/bin/python3 scripts/pick_and_place_lift.py RUN_DIR/checkpoints/epoch_0017.agent \
-      [--urdf the run's env.urdf]
+      [--urdf the run's env.urdf] [--env MujocoFetchPickAndPlace --set assets=DIR]
 
 The agent's settings are those of configs/baselines/fetch_pick_and_place.yaml (3 x 256, no LayerNorm, a buffer of
 19e6 transitions); a checkpoint only loads into the network shape and buffer size it was saved with.
@@ -48,12 +48,22 @@ def main():
     ap.add_argument("--layernorm", action="store_true", help="the checkpoint was made with LayerNorm")
     ap.add_argument("--buffer-size", type=int, default=19000000, help="the run's agent.buffer_size")
     ap.add_argument("--urdf", help="the run's env.urdf, where it is not the plugin's default arm")
+    ap.add_argument("--env", default="FetchPickAndPlace",
+                    help="the env to play it on (default FetchPickAndPlace; or MujocoFetchPickAndPlace)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="an env setting, e.g. assets=DIR for MujocoFetchPickAndPlace (repeatable)")
     args = ap.parse_args()
     if args.episodes < 1:
         sys.exit(f"pick_and_place_lift: --episodes must be at least 1, got {args.episodes}")
+    settings = {"urdf": args.urdf} if args.urdf else {}
+    for item in args.set:
+        key, eq, value = item.partition("=")
+        if not eq or not key:
+            sys.exit(f"pick_and_place_lift: --set takes KEY=VALUE, got '{item}'")
+        settings[key] = value
 
     try:  # a bad setting raises aacher.ConfigError (a ValueError), a plugin's or a load's failure RuntimeError
-        env = aacher.make("FetchPickAndPlace", **({"urdf": args.urdf} if args.urdf else {}))
+        env = aacher.make(args.env, **settings)
         agent = aacher.make_agent("ddpg_her", env, layernorm=args.layernorm, buffer_size=args.buffer_size)
         agent.load(args.checkpoint)
     except (ValueError, RuntimeError) as e:

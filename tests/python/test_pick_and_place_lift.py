@@ -41,6 +41,15 @@ class PickAndPlaceLift(checkpoint_script.Errors, unittest.TestCase):
         self.assertIn("/nonexistent/fetch.urdf", out.stderr)
         self.assertNotIn("Traceback", out.stderr)
 
+    def test_bad_set(self):
+        out = run(SCRIPT, "/nonexistent/epoch_0001.agent", "--set", "assets")
+        self.assertEqual(out.returncode, 1)
+        self.assertIn("--set takes KEY=VALUE, got 'assets'", out.stderr)
+        out = run(SCRIPT, "/nonexistent/epoch_0001.agent", "--set", "colour=red")
+        self.assertEqual(out.returncode, 1)
+        self.assertIn("colour", out.stderr)
+        self.assertNotIn("Traceback", out.stderr)
+
 
 if __name__ == "__main__":
     unittest.main()
