@@ -22,7 +22,11 @@ constexpr int kSubsteps = 20;       // per env step
 constexpr double kSubstep = 0.002;  // seconds
 constexpr double kDt = kSubsteps * kSubstep;
 constexpr uint32_t kMaxSteps = 50;
-constexpr double kMaxDisplacement = 0.05;  // metres per step at |action| = 1
+constexpr double kMaxDisplacement = 0.05;  // Gymnasium's pos_ctrl scale: metres per unit action
+// Gymnasium-Robotics puts the mocap on the gripper plus 0.05 a each step, and its soft weld then moves the gripper
+// 0.60-0.66 of that within the step (plugins/mujoco_fetch on its pick_and_place.xml, steady steps at |a| 0.2-1).
+// Our arm's motors carry the gripper about 4 % past a target, so a target of 0.62 x 0.05 a moves it 0.65 of it.
+constexpr double kWeldFraction = 0.62;
 constexpr double kTableTop = 0.4;
 constexpr double kPuckTableFriction = 0.1;  // Gymnasium's slide.xml: table and puck 0.1
 constexpr double kMaxLead = 0.05;  // how far the commanded grip position may run ahead of the gripper, metres
@@ -151,6 +155,7 @@ class FetchEnv : public sdk::GoalEnv, public sdk::Renderable {
   FetchEnv(const Task &task, const sdk::Settings &s) : task_(task) {
     rule_.dense = s.get_string("reward_type") == "dense";
     rule_.threshold = s.get_float("distance_threshold");
+    accumulated_ = s.get_string("grip_command") == "accumulated";
     const std::string urdf = s.get_string("urdf");
     try {
       model_ = robots::load_urdf(urdf);
@@ -290,12 +295,18 @@ class FetchEnv : public sdk::GoalEnv, public sdk::Renderable {
     double a[4];
     for (int k = 0; k < 4; ++k) a[k] = std::isfinite(action[k]) ? std::clamp(double(action[k]), -1.0, 1.0) : 0.0;
 
-    // The commanded grip position moves by the action, like Fetch's mocap target; it is kept within 5 cm of
-    // the real gripper (no wind-up while blocked) and inside the region the arm can reach over the table.
+    // relative: the commanded grip position is the gripper's plus what Gymnasium's gripper covers in a step.
+    // accumulated (before): it moves by 0.05 a from the last command, kept within 5 cm of the gripper (no
+    // wind-up while blocked). Either stays inside the region the arm can reach over the table.
     const Eigen::Vector3d grip = chain_.forward(scene_->arm_q(), base_, nullptr).translation();
-    grip_target_ += kMaxDisplacement * Eigen::Vector3d(a[0], a[1], a[2]);
-    grip_target_ = grip_target_.cwiseMax(grip - Eigen::Vector3d::Constant(kMaxLead))
-                       .cwiseMin(grip + Eigen::Vector3d::Constant(kMaxLead));
+    const Eigen::Vector3d move(a[0], a[1], a[2]);
+    if (accumulated_) {
+      grip_target_ += kMaxDisplacement * move;
+      grip_target_ = grip_target_.cwiseMax(grip - Eigen::Vector3d::Constant(kMaxLead))
+                         .cwiseMin(grip + Eigen::Vector3d::Constant(kMaxLead));
+    } else {
+      grip_target_ = grip + kWeldFraction * kMaxDisplacement * move;
+    }
     grip_target_ = grip_target_.cwiseMax(kWorkspaceLow).cwiseMin(kWorkspaceHigh);
     const ArmVector q_new = solve_ik(chain_, base_, q_target_, grip_target_, gripper_down(), rest_q_, 8);
     const ArmVector qd = (q_new - q_target_) / kDt;
@@ -383,6 +394,7 @@ class FetchEnv : public sdk::GoalEnv, public sdk::Renderable {
   std::unique_ptr<Scene> scene_;
   ArmVector rest_q_, q_target_;
   Eigen::Vector3d initial_grip_, grip_target_, goal_ = Eigen::Vector3d::Zero();
+  bool accumulated_ = false;  // grip_command
   Eigen::Vector3d object_half_ = Eigen::Vector3d::Constant(0.025);  // box half extents; puck: radius, radius, half-height
   double object_half_height_ = 0.025;
   int64_t obs_dim_ = 25;
@@ -398,6 +410,7 @@ class FetchEnv : public sdk::GoalEnv, public sdk::Renderable {
 };
 
 const char *const kRewardTypes[] = {"sparse", "dense"};
+const char *const kGripCommands[] = {"relative", "accumulated"};
 
 // The settings of every task; FetchSlide takes one more, its puck's friction.
 const aacher_param *params() {
@@ -406,6 +419,9 @@ const aacher_param *params() {
                         "sparse: -(d > distance_threshold); dense: -d (d in metres)"),
       sdk::param_float("distance_threshold", 0.05, 1e-4, 1.0, "goal distance counted as success, metres"),
       sdk::param_string("urdf", AACHER_FETCH_URDF, nullptr, 0, "the Fetch-like arm description (URDF with meshes)"),
+      sdk::param_string("grip_command", "relative", kGripCommands, 2,
+                        "relative: the grip target is the gripper + 0.62 x 0.05 a (so it moves as Gymnasium's does); "
+                        "accumulated: the target moves by 0.05 a (before)"),
       sdk::param_float("puck_friction", 1.0, 0.1, 2.0,
                        "the puck's friction coefficient, so the fingers' on it; puck-table stays 0.1"),
   };
@@ -421,7 +437,7 @@ const sdk::Registry &registry() {
       d.version = "0.1.0";
       d.description = t.description;
       d.params = params();
-      d.param_count = t.puck ? 4 : 3;
+      d.param_count = t.puck ? 5 : 4;
       reg.add_env(d, [&t](const aacher_host *, const sdk::Settings &s) { return std::make_unique<FetchEnv>(t, s); });
     }
     return reg;

@@ -21,19 +21,11 @@ if(TARGET bench_fetch_steps)  # Loads bullet_fetch.so as a host does.
     target_link_libraries(bench_fetch_steps PRIVATE aacher_sdk ${CMAKE_DL_LIBS})
     target_compile_definitions(bench_fetch_steps PRIVATE BULLET_FETCH_PLUGIN="$<TARGET_FILE:bullet_fetch>")
     add_dependencies(bench_fetch_steps bullet_fetch)
+    if(TARGET plugin_mujoco_fetch)  # and Gymnasium-Robotics' own models in MuJoCo, for the same steps there
+      target_compile_definitions(bench_fetch_steps PRIVATE MUJOCO_FETCH_PLUGIN="${AACHER_PLUGIN_DIR}/mujoco_fetch.so")
+      add_dependencies(bench_fetch_steps plugin_mujoco_fetch)
+    endif()
   else()
     set_target_properties(bench_fetch_steps PROPERTIES EXCLUDE_FROM_ALL ON)
   endif()
-endif()
-# The MuJoCo peer of bench_fetch_steps (Gymnasium-Robotics' FetchPush scene as a full env), only where MuJoCo is
-# installed (Debian: libmujoco-dev, optional). Found by hand: Debian 12's mujocoConfig.cmake names a missing
-# include folder, which CMake refuses for an imported target.
-find_path(AACHER_MUJOCO_INCLUDE_DIR mujoco/mujoco.h)
-find_library(AACHER_MUJOCO_LIBRARY mujoco)
-if(AACHER_MUJOCO_INCLUDE_DIR AND AACHER_MUJOCO_LIBRARY)
-  add_executable(mujoco_fetch_push mujoco_fetch_push.cpp)
-  target_include_directories(mujoco_fetch_push SYSTEM PRIVATE ${AACHER_MUJOCO_INCLUDE_DIR})
-  target_link_libraries(mujoco_fetch_push PRIVATE ${AACHER_MUJOCO_LIBRARY})
-else()
-  message(STATUS "MuJoCo not found (Debian: libmujoco-dev): mujoco_fetch_push is not built")
 endif()

@@ -1,4 +1,5 @@
-// Test helper: loads bullet_fetch.so with dlopen + its entry symbol (no host involved) and drives one env.
+// Test helper: loads bullet_fetch.so (or another env plugin, e.g. mujoco_fetch.so) with dlopen + its entry symbol
+// (no host involved) and drives one env.
 #pragma once
 
 #include <dlfcn.h>
@@ -7,6 +8,7 @@
 #include <cmath>
 #include <cstring>
 #include <map>
+#include <mutex>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -27,23 +29,26 @@ inline const aacher_host &host() {
   return h;
 }
 
-// The plugin library, loaded once per test program.
-inline const aacher_factory &factory() {
-  static const aacher_factory *f = [] {
-    void *lib = dlopen(BULLET_FETCH_PLUGIN, RTLD_NOW | RTLD_LOCAL | RTLD_NODELETE);
+// A plugin library's factory, each library loaded once per test program.
+inline const aacher_factory &factory(const std::string &plugin = BULLET_FETCH_PLUGIN) {
+  static std::mutex lock;
+  static std::map<std::string, const aacher_factory *> loaded;
+  const std::lock_guard<std::mutex> guard(lock);
+  const aacher_factory *&fac = loaded[plugin];
+  if (!fac) {
+    void *lib = dlopen(plugin.c_str(), RTLD_NOW | RTLD_LOCAL | RTLD_NODELETE);
     if (!lib) throw std::runtime_error(std::string("dlopen: ") + dlerror());
     auto *entry = static_cast<const aacher_entry *>(dlsym(lib, AACHER_ENTRY_SYMBOL));
     if (!entry || entry->abi.major != AACHER_ABI_MAJOR) throw std::runtime_error("bad entry symbol");
     if (!entry->init(&host())) throw std::runtime_error("init failed");
-    const aacher_factory *fac = entry->get_factory(AACHER_FACTORY_ID);
+    fac = entry->get_factory(AACHER_FACTORY_ID);
     if (!fac) throw std::runtime_error("no factory");
-    return fac;
-  }();
-  return *f;
+  }
+  return *fac;
 }
 
-inline const aacher_descriptor *descriptor(const std::string &id) {
-  const aacher_factory &f = factory();
+inline const aacher_descriptor *descriptor(const std::string &id, const std::string &plugin = BULLET_FETCH_PLUGIN) {
+  const aacher_factory &f = factory(plugin);
   for (uint32_t i = 0; i < f.count(&f); ++i)
     if (id == f.get_descriptor(&f, i)->id) return f.get_descriptor(&f, i);
   return nullptr;
@@ -52,8 +57,9 @@ inline const aacher_descriptor *descriptor(const std::string &id) {
 // One env instance with its observation buffers. `overrides` maps string/float setting keys to values.
 class Env {
  public:
-  explicit Env(const std::string &id, const std::map<std::string, std::string> &overrides = {}) {
-    const aacher_descriptor *d = descriptor(id);
+  explicit Env(const std::string &id, const std::map<std::string, std::string> &overrides = {},
+               const std::string &plugin = BULLET_FETCH_PLUGIN) {
+    const aacher_descriptor *d = descriptor(id, plugin);
     if (!d) throw std::runtime_error("no descriptor " + id);
     std::vector<aacher_setting> items;
     for (uint32_t k = 0; k < d->param_count; ++k) {
@@ -67,7 +73,7 @@ class Env {
     }
     const aacher_settings settings{static_cast<uint32_t>(items.size()), items.data()};
     char err[512] = "";
-    const aacher_factory &f = factory();
+    const aacher_factory &f = factory(plugin);
     env_ = static_cast<aacher_env *>(f.create(&f, &host(), id.c_str(), &settings, err, sizeof err));
     if (!env_) throw std::runtime_error(std::string("create ") + id + ": " + err);
     const aacher_env_spec *sp = env_->spec(env_);

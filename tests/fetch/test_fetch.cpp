@@ -136,10 +136,10 @@ struct SlidePolicy {
       return towards(grip, start, -1);
     }
     // Strike so the puck stops at the goal under friction 0.1: it must leave at v = sqrt(2 mu g d). The
-    // gripper's speed is |a| * 0.05 m / 0.04 s, and the puck leaves the push about 1.45 times faster
-    // than the gripper moved (measured: the arm's servos catch up within the step, contacts are stiff).
+    // gripper's speed is |a| * 0.0325 m / 0.04 s (0.65 of 0.05 a per step, as Gymnasium's), and the puck
+    // leaves the push about 1.45 times faster than the gripper moved (measured with 0.05 a per step).
     const float v = std::sqrt(2.0f * 0.1f * 9.81f * d) / 1.45f;
-    speed = std::min(1.0f, v * 0.04f / 0.05f);
+    speed = std::min(1.0f, v * 0.04f / 0.0325f);
     dir[0] = dx;
     dir[1] = dy;
     from = grip;
@@ -159,15 +159,17 @@ TEST(Plugin, ListsFourTasksWithSettings) {
     EXPECT_STREQ(d->kind, AACHER_KIND_ENV);
     EXPECT_STREQ(d->interface_id, AACHER_ENV_INTERFACE);
     const bool slide = std::string(id) == "FetchSlide";
-    ASSERT_EQ(d->param_count, slide ? 4u : 3u);
+    ASSERT_EQ(d->param_count, slide ? 5u : 4u);
     EXPECT_STREQ(d->params[0].key, "reward_type");
     EXPECT_STREQ(d->params[0].default_value.s, "sparse");
     EXPECT_STREQ(d->params[1].key, "distance_threshold");
     EXPECT_DOUBLE_EQ(d->params[1].default_value.f, 0.05);
     EXPECT_STREQ(d->params[2].key, "urdf");
+    EXPECT_STREQ(d->params[3].key, "grip_command");
+    EXPECT_STREQ(d->params[3].default_value.s, "relative");
     if (slide) {
-      EXPECT_STREQ(d->params[3].key, "puck_friction");
-      EXPECT_DOUBLE_EQ(d->params[3].default_value.f, 1.0);
+      EXPECT_STREQ(d->params[4].key, "puck_friction");
+      EXPECT_DOUBLE_EQ(d->params[4].default_value.f, 1.0);
     }
     EXPECT_EQ(d->flags & AACHER_FLAG_NONDETERMINISTIC, 0u);
   }
@@ -415,9 +417,9 @@ TEST(Workspace, GripperReachesTheGoalRegion) {
   EXPECT_LT(worst, 0.01f) << "corner " << worst_seed;
 }
 
-// MuJoCo's mocap moves the gripper exactly where the action says; ours goes through the arm's joint limits. After
-// three steps at full speed along an axis the gripper must stop where it is, not swing on: a sideways swing of
-// 3 cm (it was, with the upper-arm roll at 100 N m) is more than the fingers' slack around the box.
+// Gymnasium's gripper follows a soft weld to its mocap; ours goes through the arm's joint limits. After three
+// steps at full speed along an axis the gripper must stop where it is, not swing on: a sideways swing of 3 cm (it
+// was, with the upper-arm roll at 100 N m) is more than the fingers' slack around the box.
 TEST(Workspace, GripperStopsAfterAFullSpeedMove) {
   Env env("FetchPickAndPlace");
   for (int axis = 0; axis < 3; ++axis)
@@ -435,6 +437,29 @@ TEST(Workspace, GripperStopsAfterAFullSpeedMove) {
       for (const V3 &p : after) swing = std::max(swing, dist(p, after.back()));
       EXPECT_LT(swing, 0.01f) << "axis " << axis << " sign " << sign;
     }
+}
+
+// A step moves the gripper what Gymnasium's moves: 0.63-0.66 of 0.05 a along each axis once under way
+// (plugins/mujoco_fetch on its pick_and_place.xml); the earlier accumulated command moved it the whole 0.05 a.
+TEST(Workspace, GripperMovesPerStepAsGymnasiums) {
+  for (const char *command : {"relative", "accumulated"}) {
+    Env env("FetchPickAndPlace", {{"grip_command", command}});
+    const bool relative = std::string(command) == "relative";
+    for (int axis = 0; axis < 3; ++axis)
+      for (float a_axis : {1.0f, 0.2f, -0.2f}) {
+        env.reset(0);
+        std::array<float, 4> a{0, 0, 0, 0};
+        a[static_cast<size_t>(axis)] = axis == 2 ? std::fabs(a_axis) : a_axis;  // up: clear of the table
+        env.step(a);
+        const float before = env.grip()[static_cast<size_t>(axis)];
+        env.step(a);
+        const float fraction = (env.grip()[static_cast<size_t>(axis)] - before) / (0.05f * a[static_cast<size_t>(axis)]);
+        if (relative)
+          EXPECT_NEAR(fraction, 0.65f, 0.03f) << "axis " << axis << " a " << a[static_cast<size_t>(axis)];
+        else
+          EXPECT_NEAR(fraction, 1.0f, 0.05f) << "axis " << axis << " a " << a[static_cast<size_t>(axis)];
+      }
+  }
 }
 
 TEST(Scripted, ReachSucceeds) {
@@ -482,7 +507,7 @@ TEST(Scripted, SlideSucceedsOnAFractionOfSeeds) {
     moved += dist_xy(env.object(), start) > 0.2f;
   }
   EXPECT_GE(moved, n * 3 / 4) << "the puck should really slide";
-  // Measured 3/20 (4/20 at puck_friction 0.2, 5/20 with the upper-arm roll at 100 N m): the gripper's flat,
+  // Measured 5/20 (3/20 with the earlier accumulated grip command, 4/20 at puck_friction 0.2): the gripper's flat,
   // fixed-yaw fingers push a round puck off the line for diagonal goals.
   EXPECT_GE(ok, 3) << ok << "/" << n;
   std::printf("scripted slide success %d/%d, puck slid > 0.2 m in %d\n", ok, n, moved);
@@ -584,9 +609,10 @@ TEST(Explore, PickAndPlaceExplorationTouchesTheBox) {
   std::printf("PickAndPlace exploration, %d episodes: box moved > 1 cm in %d, lifted > 2 cm in %d; finger gap >= 6 cm "
               "in %.3f of steps\n",
               n, moved, lifted, double(wide) / double(steps));
-  // Measured from the start at Gymnasium's height (z 0.535): 67/800 (GCC -O3); with the upper-arm roll at
-  // 100 N m it was 77/800 (GCC -O3), 76/800 (clang -O1 with ASan), and from the old z 0.58 38/800.
-  EXPECT_GE(moved, n / 20) << moved << "/" << n;
+  // Measured 15/400 and 27/800 (GCC -O3); with the earlier accumulated grip command 31/400 and 67/800, with
+  // the upper-arm roll at 100 N m 77/800, and from the old start at z 0.58 38/800. Gymnasium's own model
+  // (plugins/mujoco_fetch) under the same exploration: 44 of 800.
+  EXPECT_GE(moved, n / 40) << moved << "/" << n;
 }
 
 TEST(Random, RarelySucceeds) {

@@ -5,6 +5,7 @@ env:
   reward_type: sparse
   distance_threshold: 0.05
   urdf: robots/fetch/fetch_roll100.urdf
+  grip_command: accumulated
   puck_friction: 0.2
 agent:
   id: aacher

@@ -1,0 +1,44 @@
+"""scripts/grasp_under_noise.py: without noise its scripted grasp lifts the Bullet box every time, with noise it
+prints counts within the episodes run, and bad arguments are errors, not tracebacks."""
+
+import re
+import unittest
+
+from checkpoint_script import run
+
+SCRIPT = "grasp_under_noise.py"
+COUNTS = r"(\d+) episodes, box moved > 1 cm in (\d+), raised > 5 cm in (\d+), > 10 cm in (\d+)"
+
+
+class GraspUnderNoise(unittest.TestCase):
+    def counts(self, *args):
+        out = run(SCRIPT, *args)
+        self.assertEqual(out.returncode, 0, out.stderr)
+        m = re.search(COUNTS, out.stdout)
+        self.assertIsNotNone(m, out.stdout)
+        return [int(x) for x in m.groups()]
+
+    def test_the_scripted_grasp_lifts_without_noise(self):
+        self.assertEqual(self.counts("--noise-on", "none", "--episodes", "3"), [3, 3, 3, 3])
+        self.assertEqual(self.counts("--noise-on", "none", "--episodes", "3", "--untrained"), [3, 0, 0, 0])
+
+    def test_noisy_counts_are_within_the_episodes(self):
+        n, moved, five, ten = self.counts("--noise-on", "all", "--episodes", "4", "--set", "grip_command=accumulated")
+        self.assertEqual(n, 4)
+        self.assertLessEqual(ten, five)
+        self.assertLessEqual(five, moved)
+        self.assertLessEqual(moved, n)
+
+    def test_errors(self):
+        for args, message in ((["--episodes", "0"], "--episodes must be at least 1, got 0"),
+                              (["--set", "grip_command"], "--set takes KEY=VALUE, got 'grip_command'"),
+                              (["--set", "grip_command=sideways"], "sideways"),
+                              (["--env", "FetchReach"], "FetchReach has no object in its observation")):
+            out = run(SCRIPT, *args)
+            self.assertEqual(out.returncode, 1, args)
+            self.assertIn(message, out.stderr)
+            self.assertNotIn("Traceback", out.stderr)
+
+
+if __name__ == "__main__":
+    unittest.main()
