@@ -1,15 +1,19 @@
 #!/usr/bin/env python3
-"""How closely the Fetch arm follows full-speed actions, where MuJoCo's mocap follows them exactly.
+"""How the Fetch gripper follows actions: how far a step moves it, and whether it stops when the action does.
 
-From 6 starts in the workspace, 3 steps at full speed along each of the 26 axis and diagonal directions that
-stay inside it, then 3 steps of zero action: counts the moves after which the gripper goes on moving more than
-1 cm, and prints the sideways (y) move from the start pose step by step.
+First the move of one step along x, y and z at |a| = 1 and 0.2, as a fraction of 0.05 m x a (the second of two
+steps from the start pose, once under way). Then from 6 starts in the workspace, 3 steps at full speed along each
+of the 26 axis and diagonal directions that stay inside it, then 3 steps of zero action: counts the moves after
+which the gripper goes on moving more than 1 cm, and prints the sideways (y) move from the start pose step by
+step. Runs on any env with Fetch's action and observation, e.g. Gymnasium-Robotics' own model:
 
-  PYTHONPATH=build/python /usr/bin/python3 scripts/fetch_arm_response.py [--urdf robots/fetch/fetch.urdf]
+  PYTHONPATH=build/python /usr/bin/python3 scripts/fetch_arm_response.py [--urdf robots/fetch/fetch.urdf] \
+      [--env MujocoFetchPickAndPlace --set assets=<Gymnasium-Robotics>/gymnasium_robotics/envs/assets/fetch]
 """
 
 import argparse
 import itertools
+import sys
 
 import numpy as np
 
@@ -33,11 +37,38 @@ def move(env, start, direction):
     return np.array(path)
 
 
+def step_fraction(env, axis, a):
+    """The second step's move along `axis` at action a, over 0.05 a."""
+    env.reset(seed=0)
+    action = np.zeros(4, np.float32)
+    action[axis] = a
+    obs, *_ = env.step(action)
+    before = obs["observation"][axis]
+    obs, *_ = env.step(action)
+    return (obs["observation"][axis] - before) / (0.05 * a)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--urdf", help="another arm description (default: the plugin's)")
+    ap.add_argument("--env", default="FetchPickAndPlace")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="an env setting (repeatable)")
     args = ap.parse_args()
-    env = aacher.make("FetchPickAndPlace", **({"urdf": args.urdf} if args.urdf else {}))
+    settings = {"urdf": args.urdf} if args.urdf else {}
+    for item in args.set:
+        key, eq, value = item.partition("=")
+        if not eq or not key:
+            sys.exit(f"fetch_arm_response: --set takes KEY=VALUE, got '{item}'")
+        settings[key] = value
+    try:
+        env = aacher.make(args.env, **settings)
+    except (ValueError, RuntimeError) as e:
+        sys.exit(f"fetch_arm_response: {e}")
+
+    for a in (1.0, 0.2):
+        fractions = [step_fraction(env, axis, a) for axis in range(3)]
+        print(f"a step at |a| = {a}: the gripper moves " + ", ".join(
+            f"{name} {f:.2f}" for name, f in zip("xyz", fractions)) + " of 0.05 m x a")
 
     y = move(env, STARTS[0], (0, 1, 0))[:, 1]
     print("full-speed +y from the start pose, y per step (cm):", [round(float(v) * 100, 1) for v in np.diff(y)])
