@@ -2,7 +2,7 @@
 """How the Fetch gripper follows actions: how far a step moves it, and whether it stops when the action does.
 
 First the move of one step along x, y and z at |a| = 1 and 0.2, as a fraction of 0.05 m x a (the second of two
-steps from the start pose, once under way). Then from 6 starts in the workspace, 3 steps at full speed along each
+steps from the start pose, once under way), and one finger's opening step by step under a few a[3] sequences. Then from 6 starts in the workspace, 3 steps at full speed along each
 of the 26 axis and diagonal directions that stay inside it, then 3 steps of zero action: counts the moves after
 which the gripper goes on moving more than 1 cm, and prints the sideways (y) move from the start pose step by
 step. Runs on any env with Fetch's action and observation, e.g. Gymnasium-Robotics' own model:
@@ -65,6 +65,11 @@ def main():
     except (ValueError, RuntimeError) as e:
         sys.exit(f"fetch_arm_response: {e}")
 
+    for name, seq in (("+1 x4, -1 x4", [1] * 4 + [-1] * 4), ("+0.2 x3, -0.2 x3", [0.2] * 3 + [-0.2] * 3),
+                      ("+0.01 x4, -0.01 x4", [0.01] * 4 + [-0.01] * 4)):
+        env.reset(seed=0)
+        opening = [env.step(np.array([0, 0, 0, a3], np.float32))[0]["observation"][9] for a3 in seq]
+        print(f"finger opening under a[3] {name} (cm): " + " ".join(f"{100 * q:.2f}" for q in opening))
     for a in (1.0, 0.2):
         fractions = [step_fraction(env, axis, a) for axis in range(3)]
         print(f"a step at |a| = {a}: the gripper moves " + ", ".join(
