@@ -2,10 +2,11 @@
 """How the Fetch gripper follows actions: how far a step moves it, and whether it stops when the action does.
 
 First the move of one step along x, y and z at |a| = 1 and 0.2, as a fraction of 0.05 m x a (the second of two
-steps from the start pose, once under way), and one finger's opening step by step under a few a[3] sequences. Then from 6 starts in the workspace, 3 steps at full speed along each
-of the 26 axis and diagonal directions that stay inside it, then 3 steps of zero action: counts the moves after
-which the gripper goes on moving more than 1 cm, and prints the sideways (y) move from the start pose step by
-step. Runs on any env with Fetch's action and observation, e.g. Gymnasium-Robotics' own model:
+steps from the start pose, once under way), and one finger's opening step by step under a few a[3] sequences. Then
+from 6 starts in the workspace, 3 steps at full speed along each of the 26 axis and diagonal directions that stay
+inside it, then 3 steps of zero action: counts the moves after which the gripper goes on moving more than 1 cm, and
+prints the sideways (y) move from the start pose step by step. Runs on any env with Fetch's action and observation,
+e.g. Gymnasium-Robotics' own model:
 
   PYTHONPATH=build/python /usr/bin/python3 scripts/fetch_arm_response.py [--urdf robots/fetch/fetch.urdf] \
       [--env MujocoFetchPickAndPlace --set assets=<Gymnasium-Robotics>/gymnasium_robotics/envs/assets/fetch]
@@ -13,11 +14,10 @@ step. Runs on any env with Fetch's action and observation, e.g. Gymnasium-Roboti
 
 import argparse
 import itertools
-import sys
 
 import numpy as np
 
-import aacher
+import env_args
 
 STARTS = [[1.34, 0.75, 0.535], [1.2, 0.6, 0.43], [1.48, 0.9, 0.43], [1.2, 0.9, 0.7], [1.48, 0.6, 0.8],
           [1.34, 0.75, 0.43]]
@@ -50,20 +50,8 @@ def step_fraction(env, axis, a):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--urdf", help="another arm description (default: the plugin's)")
-    ap.add_argument("--env", default="FetchPickAndPlace")
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="an env setting (repeatable)")
-    args = ap.parse_args()
-    settings = {"urdf": args.urdf} if args.urdf else {}
-    for item in args.set:
-        key, eq, value = item.partition("=")
-        if not eq or not key:
-            sys.exit(f"fetch_arm_response: --set takes KEY=VALUE, got '{item}'")
-        settings[key] = value
-    try:
-        env = aacher.make(args.env, **settings)
-    except (ValueError, RuntimeError) as e:
-        sys.exit(f"fetch_arm_response: {e}")
+    env_args.add(ap, urdf_help="another arm description (default: the plugin's)")
+    env = env_args.make("fetch_arm_response", ap.parse_args())
 
     for name, seq in (("+1 x4, -1 x4", [1] * 4 + [-1] * 4), ("+0.2 x3, -0.2 x3", [0.2] * 3 + [-0.2] * 3),
                       ("+0.01 x4, -0.01 x4", [0.01] * 4 + [-0.01] * 4)):

@@ -18,7 +18,7 @@ import sys
 
 import numpy as np
 
-import aacher
+import env_args
 
 NOISE_ON = {"all": [0, 1, 2, 3], "xyz": [0, 1, 2], "a3": [3], "none": []}
 
@@ -65,24 +65,14 @@ def episode(env, seed, dims, untrained, rng):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--env", default="FetchPickAndPlace")
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="an env setting (repeatable)")
+    env_args.add(ap)
     ap.add_argument("--noise-on", default="all", choices=sorted(NOISE_ON), help="the noisy action components")
     ap.add_argument("--untrained", action="store_true", help="a zero action in place of the scripted one")
     ap.add_argument("--episodes", type=int, default=300)
     args = ap.parse_args()
     if args.episodes < 1:
         sys.exit(f"grasp_under_noise: --episodes must be at least 1, got {args.episodes}")
-    settings = {}
-    for item in args.set:
-        key, eq, value = item.partition("=")
-        if not eq or not key:
-            sys.exit(f"grasp_under_noise: --set takes KEY=VALUE, got '{item}'")
-        settings[key] = value
-    try:
-        env = aacher.make(args.env, **settings)
-    except (ValueError, RuntimeError) as e:
-        sys.exit(f"grasp_under_noise: {e}")
+    env = env_args.make("grasp_under_noise", args)
     if env.observation_space["observation"].shape != (25,):
         sys.exit(f"grasp_under_noise: {args.env} has no object in its observation (25 elements expected)")
     rng = np.random.default_rng(5)

@@ -20,6 +20,7 @@ import sys
 import numpy as np
 
 import aacher
+import env_args
 
 
 def episode(env, agent, seed, explore):
@@ -47,23 +48,14 @@ def main():
     ap.add_argument("--episodes", type=int, default=200)
     ap.add_argument("--layernorm", action="store_true", help="the checkpoint was made with LayerNorm")
     ap.add_argument("--buffer-size", type=int, default=19000000, help="the run's agent.buffer_size")
-    ap.add_argument("--urdf", help="the run's env.urdf, where it is not the plugin's default arm")
-    ap.add_argument("--env", default="FetchPickAndPlace",
-                    help="the env to play it on (default FetchPickAndPlace; or MujocoFetchPickAndPlace)")
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="an env setting, e.g. assets=DIR for MujocoFetchPickAndPlace (repeatable)")
+    env_args.add(ap, env_help="the env to play it on (default FetchPickAndPlace; or MujocoFetchPickAndPlace)",
+                 urdf_help="the run's env.urdf, where it is not the plugin's default arm")
     args = ap.parse_args()
     if args.episodes < 1:
         sys.exit(f"pick_and_place_lift: --episodes must be at least 1, got {args.episodes}")
-    settings = {"urdf": args.urdf} if args.urdf else {}
-    for item in args.set:
-        key, eq, value = item.partition("=")
-        if not eq or not key:
-            sys.exit(f"pick_and_place_lift: --set takes KEY=VALUE, got '{item}'")
-        settings[key] = value
+    env = env_args.make("pick_and_place_lift", args)
 
-    try:  # a bad setting raises aacher.ConfigError (a ValueError), a plugin's or a load's failure RuntimeError
-        env = aacher.make(args.env, **settings)
+    try:  # a bad agent setting raises aacher.ConfigError (a ValueError), a load's failure RuntimeError
         agent = aacher.make_agent("ddpg_her", env, layernorm=args.layernorm, buffer_size=args.buffer_size)
         agent.load(args.checkpoint)
     except (ValueError, RuntimeError) as e:

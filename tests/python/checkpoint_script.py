@@ -14,6 +14,15 @@ def run(script, *args):
     return subprocess.run([sys.executable, path, *args], capture_output=True, text=True)
 
 
+def expect_errors(case, script, cases):
+    """For each (args, message): running the script with args exits 1 with message on stderr, and no traceback."""
+    for args, message in cases:
+        out = run(script, *args)
+        case.assertEqual(out.returncode, 1, args)
+        case.assertIn(message, out.stderr)
+        case.assertNotIn("Traceback", out.stderr)
+
+
 def untrained_checkpoint(env_id, folder):
     """Saves an untrained DDPG+HER agent (seed 1, no LayerNorm) for env_id into folder; returns the file's path."""
     agent = aacher.make_agent("ddpg_her", aacher.make(env_id), seed=1, layernorm=False)
@@ -29,12 +38,8 @@ class Errors:
     SCRIPT = None
 
     def test_bad_episode_count(self):
-        out = run(self.SCRIPT, "/nonexistent/epoch_0001.agent", "--episodes", "0")
-        self.assertEqual(out.returncode, 1)
-        self.assertIn("--episodes must be at least 1, got 0", out.stderr)
+        expect_errors(self, self.SCRIPT, ((["/nonexistent/epoch_0001.agent", "--episodes", "0"],
+                                           "--episodes must be at least 1, got 0"),))
 
     def test_missing_checkpoint(self):
-        out = run(self.SCRIPT, "/nonexistent/epoch_0001.agent")
-        self.assertEqual(out.returncode, 1)
-        self.assertIn("/nonexistent/epoch_0001.agent", out.stderr)
-        self.assertNotIn("Traceback", out.stderr)
+        expect_errors(self, self.SCRIPT, ((["/nonexistent/epoch_0001.agent"], "/nonexistent/epoch_0001.agent"),))

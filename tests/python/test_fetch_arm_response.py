@@ -4,7 +4,7 @@ Gymnasium-Robotics' gripper moves), the earlier accumulated command the whole of
 import re
 import unittest
 
-from checkpoint_script import run
+from checkpoint_script import expect_errors, run
 
 SCRIPT = "fetch_arm_response.py"
 
@@ -24,12 +24,8 @@ class FetchArmResponse(unittest.TestCase):
             self.assertRegex(out.stdout, r"76 moves: the gripper moves > 1 cm after stopping in \d+")
 
     def test_errors(self):
-        for args, message in ((["--set", "urdf"], "--set takes KEY=VALUE, got 'urdf'"),
-                              (["--urdf", "/nonexistent/fetch.urdf"], "/nonexistent/fetch.urdf")):
-            out = run(SCRIPT, *args)
-            self.assertEqual(out.returncode, 1, args)
-            self.assertIn(message, out.stderr)
-            self.assertNotIn("Traceback", out.stderr)
+        expect_errors(self, SCRIPT, ((["--set", "urdf"], "--set takes KEY=VALUE, got 'urdf'"),
+                                     (["--urdf", "/nonexistent/fetch.urdf"], "/nonexistent/fetch.urdf")))
 
 
 if __name__ == "__main__":

@@ -4,7 +4,7 @@ prints counts within the episodes run, and bad arguments are errors, not traceba
 import re
 import unittest
 
-from checkpoint_script import run
+from checkpoint_script import expect_errors, run
 
 SCRIPT = "grasp_under_noise.py"
 COUNTS = r"(\d+) episodes, box moved > 1 cm in (\d+), raised > 5 cm in (\d+), > 10 cm in (\d+)"
@@ -30,14 +30,10 @@ class GraspUnderNoise(unittest.TestCase):
         self.assertLessEqual(moved, n)
 
     def test_errors(self):
-        for args, message in ((["--episodes", "0"], "--episodes must be at least 1, got 0"),
-                              (["--set", "grip_command"], "--set takes KEY=VALUE, got 'grip_command'"),
-                              (["--set", "grip_command=sideways"], "sideways"),
-                              (["--env", "FetchReach"], "FetchReach has no object in its observation")):
-            out = run(SCRIPT, *args)
-            self.assertEqual(out.returncode, 1, args)
-            self.assertIn(message, out.stderr)
-            self.assertNotIn("Traceback", out.stderr)
+        expect_errors(self, SCRIPT, ((["--episodes", "0"], "--episodes must be at least 1, got 0"),
+                                     (["--set", "grip_command"], "--set takes KEY=VALUE, got 'grip_command'"),
+                                     (["--set", "grip_command=sideways"], "sideways"),
+                                     (["--env", "FetchReach"], "FetchReach has no object in its observation")))
 
 
 if __name__ == "__main__":

@@ -35,20 +35,12 @@ class PickAndPlaceLift(checkpoint_script.Errors, unittest.TestCase):
             self.assertEqual(int(failed[1]), sum(int(c) for c in failed.groups()[1:]))
             self.assertRegex(out.stdout, rf"explore: {n} episodes, box raised > 2 cm in [01]\.\d{{3}}")
 
-    def test_bad_urdf(self):
-        out = run(SCRIPT, "/nonexistent/epoch_0001.agent", "--urdf", "/nonexistent/fetch.urdf")
-        self.assertEqual(out.returncode, 1)
-        self.assertIn("/nonexistent/fetch.urdf", out.stderr)
-        self.assertNotIn("Traceback", out.stderr)
-
-    def test_bad_set(self):
-        out = run(SCRIPT, "/nonexistent/epoch_0001.agent", "--set", "assets")
-        self.assertEqual(out.returncode, 1)
-        self.assertIn("--set takes KEY=VALUE, got 'assets'", out.stderr)
-        out = run(SCRIPT, "/nonexistent/epoch_0001.agent", "--set", "colour=red")
-        self.assertEqual(out.returncode, 1)
-        self.assertIn("colour", out.stderr)
-        self.assertNotIn("Traceback", out.stderr)
+    def test_bad_urdf_and_set(self):
+        ckpt = "/nonexistent/epoch_0001.agent"
+        checkpoint_script.expect_errors(self, SCRIPT, (
+            ([ckpt, "--urdf", "/nonexistent/fetch.urdf"], "/nonexistent/fetch.urdf"),
+            ([ckpt, "--set", "assets"], "--set takes KEY=VALUE, got 'assets'"),
+            ([ckpt, "--set", "colour=red"], "colour")))
 
 
 if __name__ == "__main__":

@@ -37,10 +37,8 @@ class SlideOutcomes(checkpoint_script.Errors, unittest.TestCase):
             self.assertNotIn("nan", out.stdout)
 
     def test_bad_puck_friction(self):
-        out = run(SCRIPT, "/nonexistent/epoch_0001.agent", "--puck-friction", "5")
-        self.assertEqual(out.returncode, 1)
-        self.assertIn("puck_friction", out.stderr)
-        self.assertNotIn("Traceback", out.stderr)
+        checkpoint_script.expect_errors(
+            self, SCRIPT, ((["/nonexistent/epoch_0001.agent", "--puck-friction", "5"], "puck_friction"),))
 
 
 if __name__ == "__main__":

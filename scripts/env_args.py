@@ -1,0 +1,30 @@
+"""What the scripts that play a Fetch-like env share: the options --env, a repeatable --set KEY=VALUE and, where a
+script takes it, --urdf; and the env made from them, where a bad option or setting is an error (exit 1) that names
+it, not a traceback."""
+
+import sys
+
+import aacher
+
+
+def add(ap, env_help=None, urdf_help=None):
+    """Adds --env (default FetchPickAndPlace) and --set to the parser, and --urdf where urdf_help is given."""
+    if urdf_help:
+        ap.add_argument("--urdf", help=urdf_help)
+    ap.add_argument("--env", default="FetchPickAndPlace", help=env_help)
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="an env setting, e.g. assets=DIR for the MujocoFetch tasks (repeatable)")
+
+
+def make(prog, args):
+    """The env the parsed options name; exits with '<prog>: <why>' where they are bad."""
+    settings = {"urdf": args.urdf} if getattr(args, "urdf", None) else {}
+    for item in args.set:
+        key, eq, value = item.partition("=")
+        if not eq or not key:
+            sys.exit(f"{prog}: --set takes KEY=VALUE, got '{item}'")
+        settings[key] = value
+    try:  # a bad setting raises aacher.ConfigError (a ValueError), a plugin's failure RuntimeError
+        return aacher.make(args.env, **settings)
+    except (ValueError, RuntimeError) as e:
+        sys.exit(f"{prog}: {e}")
