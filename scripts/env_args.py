@@ -16,6 +16,16 @@ def add(ap, env_help=None, urdf_help=None):
                     help="an env setting, e.g. assets=DIR for the MujocoFetch tasks (repeatable)")
 
 
+def scalar(text):
+    """A --set value as the CLI's --set reads an unquoted YAML scalar: a number, true/false, else the string."""
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return {"true": True, "false": False}.get(text, text)
+
+
 def make(prog, args):
     """The env the parsed options name; exits with '<prog>: <why>' where they are bad."""
     settings = {"urdf": args.urdf} if getattr(args, "urdf", None) else {}
@@ -23,7 +33,7 @@ def make(prog, args):
         key, eq, value = item.partition("=")
         if not eq or not key:
             sys.exit(f"{prog}: --set takes KEY=VALUE, got '{item}'")
-        settings[key] = value
+        settings[key] = scalar(value)
     try:  # a bad setting raises aacher.ConfigError (a ValueError), a plugin's failure RuntimeError
         return aacher.make(args.env, **settings)
     except (ValueError, RuntimeError) as e:

@@ -29,38 +29,10 @@ inline const char *const kRewardTypes[] = {"dense", "sparse"};
                                 "dense: -||q - g||; sparse: -(||q - g|| > thr)"),                                       \
       aacher::sdk::param_float("distance_threshold", 0.1, 1e-6, 10.0, "success when ||q - g|| < this, rad")
 
-struct Reward {
-  bool sparse = false;     // -(d > threshold) instead of -d
-  double threshold = 0.1;  // rad; success when d < threshold
-  static float distance(const float *a, const float *d) {
-    double s = 0;
-    for (int j = 0; j < kGoalDim; ++j) {
-      const double e = static_cast<double>(a[j]) - static_cast<double>(d[j]);
-      s += e * e;
-    }
-    return static_cast<float>(std::sqrt(s));
-  }
-  float reward(const float *a, const float *d) const {
-    const float dist = distance(a, d);
-    return sparse ? -static_cast<float>(dist > threshold) : -dist;
-  }
-  float success(const float *a, const float *d) const { return distance(a, d) < threshold ? 1.0f : 0.0f; }
-};
-
-class GoalReward : public aacher::sdk::GoalReward {
- public:
-  explicit GoalReward(Reward r) : r_(r) {}
-  uint32_t goal_dim() const override { return kGoalDim; }
-  void compute_reward(uint32_t n, const float *a, const float *d, float *out) const override {
-    for (uint32_t k = 0; k < n; ++k) out[k] = r_.reward(a + k * kGoalDim, d + k * kGoalDim);
-  }
-  void is_success(uint32_t n, const float *a, const float *d, float *out) const override {
-    for (uint32_t k = 0; k < n; ++k) out[k] = r_.success(a + k * kGoalDim, d + k * kGoalDim);
-  }
-
- private:
-  Reward r_;
-};
+// The reward: dense -||q - g||, sparse -(||q - g|| > threshold), success ||q - g|| < threshold (rad).
+inline aacher::sdk::DistanceReward make_reward(const aacher::sdk::Settings &s) {
+  return aacher::sdk::DistanceReward(kGoalDim, s.get_string("reward_type") == "dense", s.get_float("distance_threshold"));
+}
 
 // The spaces: observation [q, q - g] (8), achieved goal q, desired goal g (4 each), action 4-D in [-max_u, max_u].
 // Not copyable: the spec points into the object.
@@ -104,9 +76,9 @@ inline void write_observation(const Joints &q, const Joints &g, float *const *ob
 }
 
 // A step's reward and success from the observation just written; never terminated (the task has no terminal state).
-inline void score(const Reward &reward, float *const *obs, aacher_step_result &r) {
+inline void score(const aacher::sdk::DistanceReward &reward, float *const *obs, aacher_step_result &r) {
   r.reward = reward.reward(obs[1], obs[2]);
-  r.success = reward.success(obs[1], obs[2]) > 0 ? 1 : 0;
+  r.success = reward.success(obs[1], obs[2]) ? 1 : 0;
   r.terminated = 0;
 }
 

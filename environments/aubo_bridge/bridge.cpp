@@ -80,7 +80,7 @@ struct Config {
          period = 0.1, watchdog_s = 0.1, max_lead = 0.2, max_u = 1.7;
   bool dry_run = false, collisions = true;
   uint32_t max_steps = 50;
-  aacher::aubo_reach::Reward reward;
+  aacher::sdk::DistanceReward reward{kDriven, true, 0.1};
   Joints lo{}, hi{}, home{}, goal{};
   std::array<int, kDriven> driven{};
 };
@@ -150,8 +150,7 @@ Config read_config(const P::Settings &s, bool fixed_goal) {
   c.urdf = s.get_string("urdf");
   c.max_u = s.get_float("max_u");
   c.max_steps = static_cast<uint32_t>(s.get_int("max_steps"));
-  c.reward.sparse = s.get_string("reward_type") == "sparse";
-  c.reward.threshold = s.get_float("distance_threshold");
+  c.reward = aacher::aubo_reach::make_reward(s);
   c.start = s.get_string("start");
   read_joint_lists(s, fixed_goal, c);
   return c;
@@ -183,7 +182,7 @@ class BridgeReach : public P::GoalEnv {
   const aacher_env_spec &spec() const override { return spaces_.spec(); }
   Indices goal_indices() const override { return {0, 1, 2}; }
   std::unique_ptr<P::GoalReward> make_reward() const override {
-    return std::make_unique<aacher::aubo_reach::GoalReward>(c_.reward);
+    return std::make_unique<aacher::sdk::DistanceReward>(c_.reward);
   }
 
   // Connects (again, after a fault), checks the controller's modes, draws the goal and the start, moves there and

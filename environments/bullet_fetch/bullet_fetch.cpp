@@ -75,37 +75,6 @@ double uniform(std::mt19937_64 &rng, double lo, double hi) {
   return lo + (hi - lo) * static_cast<double>(rng() >> 11) * 0x1.0p-53;
 }
 
-// The detached reward: a pure function of the two goals, shared by step() and compute_reward().
-struct RewardRule {
-  bool dense = false;
-  double threshold = 0.05;
-  double distance(const float *a, const float *d) const {
-    double s = 0;
-    for (int k = 0; k < 3; ++k) s += (double(a[k]) - double(d[k])) * (double(a[k]) - double(d[k]));
-    return std::sqrt(s);
-  }
-  float reward(const float *a, const float *d) const {
-    const double dist = distance(a, d);
-    return dense ? static_cast<float>(-dist) : (dist > threshold ? -1.0f : 0.0f);
-  }
-  bool success(const float *a, const float *d) const { return distance(a, d) < threshold; }
-};
-
-class FetchReward : public sdk::GoalReward {
- public:
-  explicit FetchReward(RewardRule r) : rule_(r) {}
-  uint32_t goal_dim() const override { return 3; }
-  void compute_reward(uint32_t n, const float *a, const float *d, float *out) const override {
-    for (uint32_t k = 0; k < n; ++k) out[k] = rule_.reward(a + 3 * k, d + 3 * k);
-  }
-  void is_success(uint32_t n, const float *a, const float *d, float *out) const override {
-    for (uint32_t k = 0; k < n; ++k) out[k] = rule_.success(a + 3 * k, d + 3 * k) ? 1.0f : 0.0f;
-  }
-
- private:
-  RewardRule rule_;
-};
-
 // Gripper pointing down, fingers closing along world y: the gripper's x axis is world -z.
 Eigen::Matrix3d gripper_down() { return Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY()).toRotationMatrix(); }
 
@@ -152,9 +121,8 @@ robots::Camera fetch_camera() {
 
 class FetchEnv : public sdk::GoalEnv, public sdk::Renderable {
  public:
-  FetchEnv(const Task &task, const sdk::Settings &s) : task_(task) {
-    rule_.dense = s.get_string("reward_type") == "dense";
-    rule_.threshold = s.get_float("distance_threshold");
+  FetchEnv(const Task &task, const sdk::Settings &s)
+      : task_(task), reward_(3, s.get_string("reward_type") == "dense", s.get_float("distance_threshold")) {
     accumulated_ = s.get_string("grip_command") == "accumulated";
     const std::string urdf = s.get_string("urdf");
     try {
@@ -180,9 +148,9 @@ class FetchEnv : public sdk::GoalEnv, public sdk::Renderable {
     if (task.puck) {
       spec.object_friction = s.get_float("puck_friction");
       spec.table_friction = kPuckTableFriction / spec.object_friction;
-    } else {
+    } else if (task.has_object) {
       spec.object_friction = 1.0;
-      spec.table_friction = 0.5;
+      spec.table_friction = s.get_float("box_friction");
     }
     spec.table_centre = task.table_centre;
     spec.table_half = task.table_half;
@@ -233,7 +201,7 @@ class FetchEnv : public sdk::GoalEnv, public sdk::Renderable {
 
   const aacher_env_spec &spec() const override { return spec_; }
   Indices goal_indices() const override { return {0, 1, 2}; }
-  std::unique_ptr<sdk::GoalReward> make_reward() const override { return std::make_unique<FetchReward>(rule_); }
+  std::unique_ptr<sdk::GoalReward> make_reward() const override { return std::make_unique<sdk::DistanceReward>(reward_); }
   const void *extension(const char *id) override {
     return std::strcmp(id, AACHER_RENDER_EXTENSION) == 0 ? &render_table_ : nullptr;
   }
@@ -322,9 +290,9 @@ class FetchEnv : public sdk::GoalEnv, public sdk::Renderable {
     q_target_ = q_new;
     ++steps_;
     write_obs(obs);
-    const float reward = rule_.reward(obs[1], obs[2]);
+    const float reward = reward_.reward(obs[1], obs[2]);
     r.reward = reward;
-    r.success = rule_.success(obs[1], obs[2]) ? 1 : 0;
+    r.success = reward_.success(obs[1], obs[2]) ? 1 : 0;
     r.terminated = 0;
     r.truncated = steps_ >= kMaxSteps ? 1 : 0;
     r.info = nullptr;
@@ -387,7 +355,7 @@ class FetchEnv : public sdk::GoalEnv, public sdk::Renderable {
   }
 
   const Task &task_;
-  RewardRule rule_;
+  sdk::DistanceReward reward_;  // shared by step() and the detached reward
   robots::RobotModel model_;
   ArmChain chain_;
   Eigen::Isometry3d base_;
@@ -412,9 +380,10 @@ class FetchEnv : public sdk::GoalEnv, public sdk::Renderable {
 const char *const kRewardTypes[] = {"sparse", "dense"};
 const char *const kGripCommands[] = {"relative", "accumulated"};
 
-// The settings of every task; FetchSlide takes one more, its puck's friction.
-const aacher_param *params() {
-  static const aacher_param p[] = {
+// The settings of every task: Reach takes the first four, Push and PickAndPlace their box's friction besides,
+// FetchSlide its puck's.
+const aacher_param *params(const Task &t) {
+  static const aacher_param box[] = {
       sdk::param_string("reward_type", "sparse", kRewardTypes, 2,
                         "sparse: -(d > distance_threshold); dense: -d (d in metres)"),
       sdk::param_float("distance_threshold", 0.05, 1e-4, 1.0, "goal distance counted as success, metres"),
@@ -422,10 +391,14 @@ const aacher_param *params() {
       sdk::param_string("grip_command", "relative", kGripCommands, 2,
                         "relative: the grip target is the gripper + 0.62 x 0.05 a (so it moves as Gymnasium's does); "
                         "accumulated: the target moves by 0.05 a (before)"),
+      sdk::param_float("box_friction", 0.5, 0.1, 2.0, "the box-table friction coefficient (fingers-box stays 1.0)"),
+  };
+  static const aacher_param puck[] = {
+      box[0], box[1], box[2], box[3],
       sdk::param_float("puck_friction", 1.0, 0.1, 2.0,
                        "the puck's friction coefficient, so the fingers' on it; puck-table stays 0.1"),
   };
-  return p;
+  return t.puck ? puck : box;
 }
 
 const sdk::Registry &registry() {
@@ -436,8 +409,8 @@ const sdk::Registry &registry() {
       d.id = t.id;
       d.version = "0.1.0";
       d.description = t.description;
-      d.params = params();
-      d.param_count = t.puck ? 5 : 4;
+      d.params = params(t);
+      d.param_count = t.has_object ? 5 : 4;
       reg.add_env(d, [&t](const aacher_host *, const sdk::Settings &s) { return std::make_unique<FetchEnv>(t, s); });
     }
     return reg;

@@ -23,7 +23,6 @@ constexpr double kRange = 1.7;      // joint range of the task, rad (the authors
 
 using aacher::aubo_reach::kFixedGoal;
 using aacher::aubo_reach::kStepScale;
-using aacher::aubo_reach::Reward;
 using aacher::aubo_reach::Rng;
 static_assert(kDriven == aacher::aubo_reach::kGoalDim);
 
@@ -40,7 +39,9 @@ aacher::robots::Camera aubo_camera() {
 class AuboReach : public aacher::sdk::GoalEnv, public aacher::sdk::Renderable {
  public:
   AuboReach(const aacher::sdk::Settings &s, bool fixed_goal)
-      : fixed_goal_(fixed_goal), spaces_(s.get_float("max_u"), static_cast<uint32_t>(s.get_int("max_steps"))) {
+      : fixed_goal_(fixed_goal),
+        spaces_(s.get_float("max_u"), static_cast<uint32_t>(s.get_int("max_steps"))),
+        reward_(aacher::aubo_reach::make_reward(s)) {
     aacher::aubo::SimOptions o;
     o.urdf = s.get_string("urdf");
     o.period = s.get_float("control_period");
@@ -52,8 +53,6 @@ class AuboReach : public aacher::sdk::GoalEnv, public aacher::sdk::Renderable {
     collisions_ = s.get_bool("collisions");
     physics_ = s.get_bool("physics");
     max_steps_ = static_cast<uint32_t>(s.get_int("max_steps"));
-    reward_.sparse = s.get_string("reward_type") == "sparse";
-    reward_.threshold = s.get_float("distance_threshold");
     if (fixed_goal_) {
       const std::vector<double> g = s.get_list("goal");
       if (g.size() != kDriven)
@@ -90,7 +89,7 @@ class AuboReach : public aacher::sdk::GoalEnv, public aacher::sdk::Renderable {
   const aacher_env_spec &spec() const override { return spaces_.spec(); }
   Indices goal_indices() const override { return {0, 1, 2}; }
   std::unique_ptr<aacher::sdk::GoalReward> make_reward() const override {
-    return std::make_unique<aacher::aubo_reach::GoalReward>(reward_);
+    return std::make_unique<aacher::sdk::DistanceReward>(reward_);
   }
   const void *extension(const char *id) override {
     return std::strcmp(id, AACHER_RENDER_EXTENSION) == 0 ? &render_table_ : nullptr;
@@ -176,7 +175,7 @@ class AuboReach : public aacher::sdk::GoalEnv, public aacher::sdk::Renderable {
   bool physics_ = true;
   Joints kinematic_q_{};
   uint32_t max_steps_ = 50;
-  Reward reward_;
+  aacher::sdk::DistanceReward reward_;
   Joints goal_{}, target_{}, lo_{}, hi_{};
   Rng rng_;
   uint32_t steps_ = 0;

@@ -49,41 +49,10 @@ double uniform(std::mt19937_64 &rng, double lo, double hi) {
   return lo + (hi - lo) * static_cast<double>(rng() >> 11) * 0x1.0p-53;
 }
 
-struct RewardRule {
-  bool dense = false;
-  double threshold = 0.05;
-  double distance(const float *a, const float *d) const {
-    double s = 0;
-    for (int k = 0; k < 3; ++k) s += (double(a[k]) - double(d[k])) * (double(a[k]) - double(d[k]));
-    return std::sqrt(s);
-  }
-  float reward(const float *a, const float *d) const {
-    const double dist = distance(a, d);
-    return dense ? static_cast<float>(-dist) : (dist > threshold ? -1.0f : 0.0f);
-  }
-  bool success(const float *a, const float *d) const { return distance(a, d) < threshold; }
-};
-
-class Reward : public sdk::GoalReward {
- public:
-  explicit Reward(RewardRule r) : rule_(r) {}
-  uint32_t goal_dim() const override { return 3; }
-  void compute_reward(uint32_t n, const float *a, const float *d, float *out) const override {
-    for (uint32_t k = 0; k < n; ++k) out[k] = rule_.reward(a + 3 * k, d + 3 * k);
-  }
-  void is_success(uint32_t n, const float *a, const float *d, float *out) const override {
-    for (uint32_t k = 0; k < n; ++k) out[k] = rule_.success(a + 3 * k, d + 3 * k) ? 1.0f : 0.0f;
-  }
-
- private:
-  RewardRule rule_;
-};
-
 class Env : public sdk::GoalEnv {
  public:
-  Env(const Task &task, const sdk::Settings &s) : task_(task) {
-    rule_.dense = s.get_string("reward_type") == "dense";
-    rule_.threshold = s.get_float("distance_threshold");
+  Env(const Task &task, const sdk::Settings &s)
+      : task_(task), reward_(3, s.get_string("reward_type") == "dense", s.get_float("distance_threshold")) {
     const std::string assets = s.get_string("assets");
     if (assets.empty())
       throw sdk::Error(AACHER_INVALID_ARGUMENT,
@@ -123,7 +92,7 @@ class Env : public sdk::GoalEnv {
 
   const aacher_env_spec &spec() const override { return spec_; }
   Indices goal_indices() const override { return {0, 1, 2}; }
-  std::unique_ptr<sdk::GoalReward> make_reward() const override { return std::make_unique<Reward>(rule_); }
+  std::unique_ptr<sdk::GoalReward> make_reward() const override { return std::make_unique<sdk::DistanceReward>(reward_); }
 
   void reset(uint64_t seed, float *const *obs) override {
     if (!obs || !obs[0] || !obs[1] || !obs[2])
@@ -169,8 +138,8 @@ class Env : public sdk::GoalEnv {
     }
     ++steps_;
     write_obs(obs);
-    r.reward = rule_.reward(obs[1], obs[2]);
-    r.success = rule_.success(obs[1], obs[2]) ? 1 : 0;
+    r.reward = reward_.reward(obs[1], obs[2]);
+    r.success = reward_.success(obs[1], obs[2]) ? 1 : 0;
     r.terminated = 0;
     r.truncated = steps_ >= kMaxSteps ? 1 : 0;
     r.info = nullptr;
@@ -290,7 +259,7 @@ class Env : public sdk::GoalEnv {
   }
 
   const Task &task_;
-  RewardRule rule_;
+  sdk::DistanceReward reward_;  // shared by step() and the detached reward
   std::string path_;
   mjModel *m_ = nullptr;
   mjData *d_ = nullptr;

@@ -8,6 +8,7 @@
 #include <cstring>
 #include <random>
 #include <thread>
+#include <utility>
 
 #include "fetch_plugin.hpp"
 
@@ -158,8 +159,8 @@ TEST(Plugin, ListsFourTasksWithSettings) {
     ASSERT_NE(d, nullptr) << id;
     EXPECT_STREQ(d->kind, AACHER_KIND_ENV);
     EXPECT_STREQ(d->interface_id, AACHER_ENV_INTERFACE);
-    const bool slide = std::string(id) == "FetchSlide";
-    ASSERT_EQ(d->param_count, slide ? 5u : 4u);
+    const bool slide = std::string(id) == "FetchSlide", reach = std::string(id) == "FetchReach";
+    ASSERT_EQ(d->param_count, reach ? 4u : 5u);
     EXPECT_STREQ(d->params[0].key, "reward_type");
     EXPECT_STREQ(d->params[0].default_value.s, "sparse");
     EXPECT_STREQ(d->params[1].key, "distance_threshold");
@@ -167,9 +168,9 @@ TEST(Plugin, ListsFourTasksWithSettings) {
     EXPECT_STREQ(d->params[2].key, "urdf");
     EXPECT_STREQ(d->params[3].key, "grip_command");
     EXPECT_STREQ(d->params[3].default_value.s, "relative");
-    if (slide) {
-      EXPECT_STREQ(d->params[4].key, "puck_friction");
-      EXPECT_DOUBLE_EQ(d->params[4].default_value.f, 1.0);
+    if (!reach) {
+      EXPECT_STREQ(d->params[4].key, slide ? "puck_friction" : "box_friction");
+      EXPECT_DOUBLE_EQ(d->params[4].default_value.f, slide ? 1.0 : 0.5);
     }
     EXPECT_EQ(d->flags & AACHER_FLAG_NONDETERMINISTIC, 0u);
   }
@@ -470,29 +471,35 @@ TEST(Scripted, ReachSucceeds) {
   EXPECT_EQ(ok, 10);
 }
 
+// Also at Gymnasium's box-table friction 1.0, where a push at the box's mid-height is at the tipping limit
+// (measured: 7/10 against 10/10 at 0.5; PickAndPlace 10/12 against 12/12).
 TEST(Scripted, PushSucceeds) {
-  Env env("FetchPush");
-  int ok = 0;
-  for (uint64_t s = 0; s < 10; ++s) ok += run_episode(env, s, push_policy);
-  EXPECT_GE(ok, 8) << ok << "/10";
-  std::printf("scripted push success %d/10\n", ok);
+  for (const auto &[friction, least] : {std::pair{"0.5", 8}, std::pair{"1.0", 6}}) {
+    Env env("FetchPush", {{"box_friction", friction}});
+    int ok = 0;
+    for (uint64_t s = 0; s < 10; ++s) ok += run_episode(env, s, push_policy);
+    EXPECT_GE(ok, least) << ok << "/10 at box_friction " << friction;
+    std::printf("scripted push success %d/10 at box_friction %s\n", ok, friction);
+  }
 }
 
 TEST(Scripted, PickAndPlaceSucceedsInAir) {
-  Env env("FetchPickAndPlace");
-  int ok = 0, in_air = 0;
-  for (uint64_t s = 0; s < 12; ++s) {
-    PickPolicy p;
-    const bool success = run_episode(env, s, std::ref(p));
-    ok += success;
-    if (env.desired()[2] > kTable + 0.06f) {
-      ++in_air;
-      EXPECT_GT(env.object()[2], kTable + 0.05f) << "seed " << s << ": box not lifted";
+  for (const auto &[friction, least] : {std::pair{"0.5", 10}, std::pair{"1.0", 9}}) {
+    Env env("FetchPickAndPlace", {{"box_friction", friction}});
+    int ok = 0, in_air = 0;
+    for (uint64_t s = 0; s < 12; ++s) {
+      PickPolicy p;
+      const bool success = run_episode(env, s, std::ref(p));
+      ok += success;
+      if (env.desired()[2] > kTable + 0.06f) {
+        ++in_air;
+        EXPECT_GT(env.object()[2], kTable + 0.05f) << "seed " << s << ": box not lifted at box_friction " << friction;
+      }
     }
+    EXPECT_GE(in_air, 3);
+    EXPECT_GE(ok, least) << ok << "/12 at box_friction " << friction;
+    std::printf("scripted pick-and-place success %d/12 at box_friction %s, %d in-air goals\n", ok, friction, in_air);
   }
-  EXPECT_GE(in_air, 3);
-  EXPECT_GE(ok, 10) << ok << "/12";
-  std::printf("scripted pick-and-place success %d/12, %d in-air goals\n", ok, in_air);
 }
 
 TEST(Scripted, SlideSucceedsOnAFractionOfSeeds) {

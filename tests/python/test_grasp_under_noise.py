@@ -21,6 +21,8 @@ class GraspUnderNoise(unittest.TestCase):
     def test_the_scripted_grasp_lifts_without_noise(self):
         self.assertEqual(self.counts("--noise-on", "none", "--episodes", "3"), [3, 3, 3, 3])
         self.assertEqual(self.counts("--noise-on", "none", "--episodes", "3", "--untrained"), [3, 0, 0, 0])
+        # A number in --set reaches a float setting as a number.
+        self.assertEqual(self.counts("--noise-on", "none", "--episodes", "2", "--set", "box_friction=1.0"), [2, 2, 2, 2])
 
     def test_noisy_counts_are_within_the_episodes(self):
         n, moved, five, ten = self.counts("--noise-on", "all", "--episodes", "4", "--set", "grip_command=accumulated")
@@ -33,6 +35,7 @@ class GraspUnderNoise(unittest.TestCase):
         expect_errors(self, SCRIPT, ((["--episodes", "0"], "--episodes must be at least 1, got 0"),
                                      (["--set", "grip_command"], "--set takes KEY=VALUE, got 'grip_command'"),
                                      (["--set", "grip_command=sideways"], "sideways"),
+                                     (["--set", "box_friction=slippery"], "box_friction"),
                                      (["--env", "FetchReach"], "FetchReach has no object in its observation")))
 
 

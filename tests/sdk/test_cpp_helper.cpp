@@ -250,6 +250,29 @@ TEST(CppHelper, TerminalEpisodesExtension) {
   a->destroy(a);
 }
 
+TEST(CppHelper, DistanceRewardSparseDenseAndSuccess) {
+  // Two 3-D pairs: 0.03 apart (inside the 0.05 threshold) and 0.1 apart (outside).
+  const float a[6] = {1.0f, 2.0f, 3.0f, 0.0f, 0.0f, 0.0f};
+  const float d[6] = {1.0f, 2.0f, 3.03f, 0.0f, 0.06f, 0.08f};
+  const sdk::DistanceReward sparse(3, false, 0.05), dense(3, true, 0.05);
+  EXPECT_EQ(sparse.goal_dim(), 3u);
+  float r[2], ok[2];
+  sparse.compute_reward(2, a, d, r);
+  EXPECT_EQ(r[0], 0.0f);
+  EXPECT_EQ(r[1], -1.0f);
+  dense.compute_reward(2, a, d, r);
+  EXPECT_NEAR(r[0], -0.03, 1e-6);
+  EXPECT_NEAR(r[1], -0.1, 1e-6);
+  sparse.is_success(2, a, d, ok);
+  EXPECT_EQ(ok[0], 1.0f);
+  EXPECT_EQ(ok[1], 0.0f);
+  // The per-pair calls step() uses agree with the batched ones, and the goal size is the one given.
+  EXPECT_EQ(dense.reward(a + 3, d + 3), r[1]);
+  EXPECT_FALSE(sparse.success(a + 3, d + 3));
+  const sdk::DistanceReward one(1, true, 0.5);
+  EXPECT_EQ(one.reward(a + 2, d + 2), -std::fabs(3.0f - 3.03f));
+}
+
 // The compatibility rule and the kind-to-interface map the host applies, as the SDK ships them.
 TEST(Abi, CompatibleVersionsAndTheInterfaceOfEachKind) {
   EXPECT_EQ(aacher_abi_compatible(aacher_version{AACHER_ABI_MAJOR, 0, 0}), 1);

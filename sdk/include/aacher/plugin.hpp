@@ -7,6 +7,7 @@
 #ifndef AACHER_PLUGIN_HPP
 #define AACHER_PLUGIN_HPP
 
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <functional>
@@ -78,6 +79,38 @@ class GoalReward {
   virtual uint32_t goal_dim() const = 0;
   virtual void compute_reward(uint32_t n, const float *achieved, const float *desired, float *reward) const = 0;
   virtual void is_success(uint32_t n, const float *achieved, const float *desired, float *success) const = 0;
+};
+
+// The goal-distance reward most goal tasks use: d = ||achieved - desired|| (Euclidean, summed in double); reward
+// -d when dense, else -(d > threshold); success when d < threshold. Let step() score with the same object that
+// make_reward() copies, and the two agree bit for bit.
+class DistanceReward : public GoalReward {
+ public:
+  DistanceReward(uint32_t goal_dim, bool dense, double threshold)
+      : goal_dim_(goal_dim), dense_(dense), threshold_(threshold) {}
+  double distance(const float *a, const float *d) const {
+    double s = 0;
+    for (uint32_t k = 0; k < goal_dim_; ++k) s += (double(a[k]) - double(d[k])) * (double(a[k]) - double(d[k]));
+    return std::sqrt(s);
+  }
+  float reward(const float *a, const float *d) const {
+    const double dist = distance(a, d);
+    return dense_ ? static_cast<float>(-dist) : (dist > threshold_ ? -1.0f : 0.0f);
+  }
+  bool success(const float *a, const float *d) const { return distance(a, d) < threshold_; }
+
+  uint32_t goal_dim() const override { return goal_dim_; }
+  void compute_reward(uint32_t n, const float *a, const float *d, float *out) const override {
+    for (uint32_t k = 0; k < n; ++k) out[k] = reward(a + goal_dim_ * k, d + goal_dim_ * k);
+  }
+  void is_success(uint32_t n, const float *a, const float *d, float *out) const override {
+    for (uint32_t k = 0; k < n; ++k) out[k] = success(a + goal_dim_ * k, d + goal_dim_ * k) ? 1.0f : 0.0f;
+  }
+
+ private:
+  uint32_t goal_dim_;
+  bool dense_;
+  double threshold_;
 };
 
 class Env {
