@@ -35,30 +35,10 @@ inline aacher::sdk::DistanceReward make_reward(const aacher::sdk::Settings &s) {
 }
 
 // The spaces: observation [q, q - g] (8), achieved goal q, desired goal g (4 each), action 4-D in [-max_u, max_u].
-// Not copyable: the spec points into the object.
-class Spaces {
+class Spaces : public aacher::sdk::GoalSpaces {
  public:
-  Spaces(double max_u, uint32_t max_steps) {
-    for (int j = 0; j < kGoalDim; ++j) {
-      act_lo_[j] = static_cast<float>(-max_u);
-      act_hi_[j] = static_cast<float>(max_u);
-    }
-    tensors_[0] = {"observation", AACHER_DTYPE_F32, 1, {2 * kGoalDim, 0, 0, 0}, nullptr, nullptr};
-    tensors_[1] = {"achieved_goal", AACHER_DTYPE_F32, 1, {kGoalDim, 0, 0, 0}, nullptr, nullptr};
-    tensors_[2] = {"desired_goal", AACHER_DTYPE_F32, 1, {kGoalDim, 0, 0, 0}, nullptr, nullptr};
-    spec_.observation_count = 3;
-    spec_.observations = tensors_;
-    spec_.action = {"action", AACHER_DTYPE_F32, 1, {kGoalDim, 0, 0, 0}, act_lo_, act_hi_};
-    spec_.max_episode_steps = max_steps;
-  }
-  Spaces(const Spaces &) = delete;
-  Spaces &operator=(const Spaces &) = delete;
-  const aacher_env_spec &spec() const { return spec_; }
-
- private:
-  aacher_tensor_spec tensors_[3];
-  float act_lo_[kGoalDim], act_hi_[kGoalDim];
-  aacher_env_spec spec_{};
+  Spaces(double max_u, uint32_t max_steps)
+      : GoalSpaces(2 * kGoalDim, kGoalDim, kGoalDim, static_cast<float>(max_u), max_steps) {}
 };
 
 inline void require_buffers(float *const *obs, const char *where) {

@@ -122,7 +122,9 @@ robots::Camera fetch_camera() {
 class FetchEnv : public sdk::GoalEnv, public sdk::Renderable {
  public:
   FetchEnv(const Task &task, const sdk::Settings &s)
-      : task_(task), reward_(3, s.get_string("reward_type") == "dense", s.get_float("distance_threshold")) {
+      : task_(task),
+        spaces_(task.has_object ? 25 : 10, 3, 4, 1.0f, kMaxSteps),
+        reward_(3, s.get_string("reward_type") == "dense", s.get_float("distance_threshold")) {
     accumulated_ = s.get_string("grip_command") == "accumulated";
     const std::string urdf = s.get_string("urdf");
     try {
@@ -170,28 +172,6 @@ class FetchEnv : public sdk::GoalEnv, public sdk::Renderable {
       throw sdk::Error(AACHER_INVALID_ARGUMENT,
                        "setting 'urdf': " + urdf + ": the arm cannot reach the start position");
 
-    obs_dim_ = task.has_object ? 25 : 10;
-    const int64_t shapes[3] = {obs_dim_, 3, 3};
-    const char *names[3] = {"observation", "achieved_goal", "desired_goal"};
-    for (int k = 0; k < 3; ++k) {
-      obs_specs_[k] = aacher_tensor_spec{};
-      obs_specs_[k].name = names[k];
-      obs_specs_[k].dtype = AACHER_DTYPE_F32;
-      obs_specs_[k].rank = 1;
-      obs_specs_[k].shape[0] = shapes[k];
-    }
-    action_low_.fill(-1.0f);
-    action_high_.fill(1.0f);
-    spec_.observation_count = 3;
-    spec_.observations = obs_specs_.data();
-    spec_.action = aacher_tensor_spec{};
-    spec_.action.name = "action";
-    spec_.action.dtype = AACHER_DTYPE_F32;
-    spec_.action.rank = 1;
-    spec_.action.shape[0] = 4;
-    spec_.action.low = action_low_.data();
-    spec_.action.high = action_high_.data();
-    spec_.max_episode_steps = kMaxSteps;
     rng_.seed(0);
     for (int j : model_.movable_joints()) {
       const auto arm = std::find(chain_.joints.begin(), chain_.joints.end(), j);
@@ -199,7 +179,7 @@ class FetchEnv : public sdk::GoalEnv, public sdk::Renderable {
     }
   }
 
-  const aacher_env_spec &spec() const override { return spec_; }
+  const aacher_env_spec &spec() const override { return spaces_.spec(); }
   Indices goal_indices() const override { return {0, 1, 2}; }
   std::unique_ptr<sdk::GoalReward> make_reward() const override { return std::make_unique<sdk::DistanceReward>(reward_); }
   const void *extension(const char *id) override {
@@ -355,6 +335,7 @@ class FetchEnv : public sdk::GoalEnv, public sdk::Renderable {
   }
 
   const Task &task_;
+  sdk::GoalSpaces spaces_;  // observation 25 (10 without an object), goals 3, action 4 in [-1, 1]
   sdk::DistanceReward reward_;  // shared by step() and the detached reward
   robots::RobotModel model_;
   ArmChain chain_;
@@ -365,13 +346,9 @@ class FetchEnv : public sdk::GoalEnv, public sdk::Renderable {
   bool accumulated_ = false;  // grip_command
   Eigen::Vector3d object_half_ = Eigen::Vector3d::Constant(0.025);  // box half extents; puck: radius, radius, half-height
   double object_half_height_ = 0.025;
-  int64_t obs_dim_ = 25;
   std::mt19937_64 rng_;
   uint32_t steps_ = 0;
   bool done_ = true;
-  std::array<aacher_tensor_spec, 3> obs_specs_{};
-  std::array<float, 4> action_low_{}, action_high_{};
-  aacher_env_spec spec_{};
   std::vector<int> movable_source_;  // per movable model joint: its arm coordinate, or -1 for a finger
   bool scene_started_ = false;
   aacher_render render_table_ = sdk::render_table(kDt);

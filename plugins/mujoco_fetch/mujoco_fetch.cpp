@@ -52,7 +52,9 @@ double uniform(std::mt19937_64 &rng, double lo, double hi) {
 class Env : public sdk::GoalEnv {
  public:
   Env(const Task &task, const sdk::Settings &s)
-      : task_(task), reward_(3, s.get_string("reward_type") == "dense", s.get_float("distance_threshold")) {
+      : task_(task),
+        spaces_(task.has_object ? 25 : 10, 3, 4, 1.0f, kMaxSteps),
+        reward_(3, s.get_string("reward_type") == "dense", s.get_float("distance_threshold")) {
     const std::string assets = s.get_string("assets");
     if (assets.empty())
       throw sdk::Error(AACHER_INVALID_ARGUMENT,
@@ -61,27 +63,6 @@ class Env : public sdk::GoalEnv {
     path_ = assets + "/" + task.xml;
     load();
     setup();
-    const int64_t shapes[3] = {task.has_object ? 25 : 10, 3, 3};
-    const char *names[3] = {"observation", "achieved_goal", "desired_goal"};
-    for (int k = 0; k < 3; ++k) {
-      obs_specs_[k] = aacher_tensor_spec{};
-      obs_specs_[k].name = names[k];
-      obs_specs_[k].dtype = AACHER_DTYPE_F32;
-      obs_specs_[k].rank = 1;
-      obs_specs_[k].shape[0] = shapes[k];
-    }
-    action_low_.fill(-1.0f);
-    action_high_.fill(1.0f);
-    spec_.observation_count = 3;
-    spec_.observations = obs_specs_.data();
-    spec_.action = aacher_tensor_spec{};
-    spec_.action.name = "action";
-    spec_.action.dtype = AACHER_DTYPE_F32;
-    spec_.action.rank = 1;
-    spec_.action.shape[0] = 4;
-    spec_.action.low = action_low_.data();
-    spec_.action.high = action_high_.data();
-    spec_.max_episode_steps = kMaxSteps;
   }
   ~Env() override {
     mj_deleteData(d_);
@@ -90,7 +71,7 @@ class Env : public sdk::GoalEnv {
   Env(const Env &) = delete;
   Env &operator=(const Env &) = delete;
 
-  const aacher_env_spec &spec() const override { return spec_; }
+  const aacher_env_spec &spec() const override { return spaces_.spec(); }
   Indices goal_indices() const override { return {0, 1, 2}; }
   std::unique_ptr<sdk::GoalReward> make_reward() const override { return std::make_unique<sdk::DistanceReward>(reward_); }
 
@@ -259,6 +240,7 @@ class Env : public sdk::GoalEnv {
   }
 
   const Task &task_;
+  sdk::GoalSpaces spaces_;  // observation 25 (10 without an object), goals 3, action 4 in [-1, 1]
   sdk::DistanceReward reward_;  // shared by step() and the detached reward
   std::string path_;
   mjModel *m_ = nullptr;
@@ -270,9 +252,6 @@ class Env : public sdk::GoalEnv {
   std::mt19937_64 rng_{0};
   uint32_t steps_ = 0;
   bool done_ = true;
-  std::array<aacher_tensor_spec, 3> obs_specs_{};
-  std::array<float, 4> action_low_{}, action_high_{};
-  aacher_env_spec spec_{};
 };
 
 const char *const kRewardTypes[] = {"sparse", "dense"};

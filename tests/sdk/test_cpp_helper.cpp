@@ -250,6 +250,29 @@ TEST(CppHelper, TerminalEpisodesExtension) {
   a->destroy(a);
 }
 
+TEST(CppHelper, GoalSpacesDescribeFlatTensorsAndABoundedAction) {
+  const sdk::GoalSpaces spaces(25, 3, 4, 1.5f, 50);
+  const aacher_env_spec &s = spaces.spec();
+  ASSERT_EQ(s.observation_count, 3u);
+  const char *names[3] = {"observation", "achieved_goal", "desired_goal"};
+  const int64_t dims[3] = {25, 3, 3};
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_STREQ(s.observations[k].name, names[k]);
+    EXPECT_EQ(s.observations[k].dtype, AACHER_DTYPE_F32);
+    EXPECT_EQ(s.observations[k].rank, 1u);
+    EXPECT_EQ(s.observations[k].shape[0], dims[k]);
+    EXPECT_EQ(s.observations[k].low, nullptr);
+  }
+  EXPECT_STREQ(s.action.name, "action");
+  EXPECT_EQ(s.action.rank, 1u);
+  ASSERT_EQ(s.action.shape[0], 4);
+  for (int k = 0; k < 4; ++k) {
+    EXPECT_EQ(s.action.low[k], -1.5f);
+    EXPECT_EQ(s.action.high[k], 1.5f);
+  }
+  EXPECT_EQ(s.max_episode_steps, 50u);
+}
+
 TEST(CppHelper, DistanceRewardSparseDenseAndSuccess) {
   // Two 3-D pairs: 0.03 apart (inside the 0.05 threshold) and 0.1 apart (outside).
   const float a[6] = {1.0f, 2.0f, 3.0f, 0.0f, 0.0f, 0.0f};

@@ -81,6 +81,30 @@ class GoalReward {
   virtual void is_success(uint32_t n, const float *achieved, const float *desired, float *success) const = 0;
 };
 
+// The spec of a goal env with flat float32 tensors: "observation" (obs_dim), "achieved_goal" and "desired_goal"
+// (goal_dim each), and an "action" of action_dim in [-bound, bound]. Not copyable: the spec points into it.
+class GoalSpaces {
+ public:
+  GoalSpaces(int64_t obs_dim, int64_t goal_dim, int64_t action_dim, float bound, uint32_t max_episode_steps)
+      : low_(static_cast<size_t>(action_dim), -bound), high_(static_cast<size_t>(action_dim), bound) {
+    const char *names[3] = {"observation", "achieved_goal", "desired_goal"};
+    const int64_t dims[3] = {obs_dim, goal_dim, goal_dim};
+    for (int k = 0; k < 3; ++k) tensors_[k] = {names[k], AACHER_DTYPE_F32, 1, {dims[k], 0, 0, 0}, nullptr, nullptr};
+    spec_.observation_count = 3;
+    spec_.observations = tensors_;
+    spec_.action = {"action", AACHER_DTYPE_F32, 1, {action_dim, 0, 0, 0}, low_.data(), high_.data()};
+    spec_.max_episode_steps = max_episode_steps;
+  }
+  GoalSpaces(const GoalSpaces &) = delete;
+  GoalSpaces &operator=(const GoalSpaces &) = delete;
+  const aacher_env_spec &spec() const { return spec_; }
+
+ private:
+  aacher_tensor_spec tensors_[3];
+  std::vector<float> low_, high_;
+  aacher_env_spec spec_{};
+};
+
 // The goal-distance reward most goal tasks use: d = ||achieved - desired|| (Euclidean, summed in double); reward
 // -d when dense, else -(d > threshold); success when d < threshold. Let step() score with the same object that
 // make_reward() copies, and the two agree bit for bit.
