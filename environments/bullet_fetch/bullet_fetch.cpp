@@ -154,6 +154,7 @@ class FetchEnv : public sdk::GoalEnv, public sdk::Renderable {
       spec.object_friction = 1.0;
       spec.table_friction = s.get_float("box_friction");
     }
+    spec.floor = task.has_object && s.get_bool("floor");
     spec.table_centre = task.table_centre;
     spec.table_half = task.table_half;
     spec.robot_base = base_;
@@ -357,9 +358,11 @@ class FetchEnv : public sdk::GoalEnv, public sdk::Renderable {
 const char *const kRewardTypes[] = {"sparse", "dense"};
 const char *const kGripCommands[] = {"relative", "accumulated"};
 
-// The settings of every task: Reach takes the first four, Push and PickAndPlace their box's friction besides,
-// FetchSlide its puck's.
+// The settings of every task: Reach takes the first four, Push and PickAndPlace their box's friction and the
+// floor besides, FetchSlide its puck's friction and the floor.
 const aacher_param *params(const Task &t) {
+  static const aacher_param kFloor = sdk::param_bool(
+      "floor", true, "a floor at z = 0 catches an object that leaves the table (false: it falls on, as before)");
   static const aacher_param box[] = {
       sdk::param_string("reward_type", "sparse", kRewardTypes, 2,
                         "sparse: -(d > distance_threshold); dense: -d (d in metres)"),
@@ -369,11 +372,13 @@ const aacher_param *params(const Task &t) {
                         "relative: the grip target is the gripper + 0.62 x 0.05 a (so it moves as Gymnasium's does); "
                         "accumulated: the target moves by 0.05 a (before)"),
       sdk::param_float("box_friction", 0.5, 0.1, 2.0, "the box-table friction coefficient (fingers-box stays 1.0)"),
+      kFloor,
   };
   static const aacher_param puck[] = {
       box[0], box[1], box[2], box[3],
       sdk::param_float("puck_friction", 1.0, 0.1, 2.0,
                        "the puck's friction coefficient, so the fingers' on it; puck-table stays 0.1"),
+      kFloor,
   };
   return t.puck ? puck : box;
 }
@@ -387,7 +392,7 @@ const sdk::Registry &registry() {
       d.version = "0.1.0";
       d.description = t.description;
       d.params = params(t);
-      d.param_count = t.has_object ? 5 : 4;
+      d.param_count = t.has_object ? 6 : 4;
       reg.add_env(d, [&t](const aacher_host *, const sdk::Settings &s) { return std::make_unique<FetchEnv>(t, s); });
     }
     return reg;

@@ -5,6 +5,7 @@
 #include <BulletCollision/CollisionShapes/btConvexHullShape.h>
 #include <BulletCollision/CollisionShapes/btCylinderShape.h>
 #include <BulletCollision/CollisionShapes/btSphereShape.h>
+#include <BulletCollision/CollisionShapes/btStaticPlaneShape.h>
 #include <BulletDynamics/Featherstone/btMultiBody.h>
 #include <BulletDynamics/Featherstone/btMultiBodyConstraintSolver.h>
 #include <BulletDynamics/Featherstone/btMultiBodyDynamicsWorld.h>
@@ -141,7 +142,7 @@ struct Scene::World {
   std::vector<std::unique_ptr<btMultiBodyLinkCollider>> colliders;
   std::vector<std::unique_ptr<btMultiBodyConstraint>> constraints;
   std::vector<btMultiBodyJointMotor *> arm_motors, finger_motors;
-  std::unique_ptr<btRigidBody> table, object;
+  std::unique_ptr<btRigidBody> floor, table, object;
 
   ~World() {
     for (auto &c : constraints) world.removeMultiBodyConstraint(c.get());
@@ -149,6 +150,7 @@ struct Scene::World {
     for (auto &c : colliders) world.removeCollisionObject(c.get());
     if (object) world.removeRigidBody(object.get());
     if (table) world.removeRigidBody(table.get());
+    if (floor) world.removeRigidBody(floor.get());
   }
 };
 
@@ -285,6 +287,11 @@ Scene::Scene(const RobotModel &model, const ArmChain &chain, const SceneSpec &sp
   auto table = std::make_unique<btBoxShape>(bt(spec.table_half));
   table_shape_ = table.get();
   shapes_.push_back(std::move(table));
+  if (spec.floor) {
+    auto floor = std::make_unique<btStaticPlaneShape>(btVector3(0, 0, 1), btScalar(0));
+    floor_shape_ = floor.get();
+    shapes_.push_back(std::move(floor));
+  }
   if (spec.has_object) {
     std::unique_ptr<btCollisionShape> obj;
     if (spec.cylinder)
@@ -386,7 +393,14 @@ void Scene::start(const SceneStart &s) {
     w->constraints.push_back(std::move(lim));
   }
 
-  // Table and object.
+  // Floor, table and object.
+  if (floor_shape_) {
+    btRigidBody::btRigidBodyConstructionInfo ci(0, nullptr, floor_shape_);
+    ci.m_startWorldTransform.setIdentity();
+    ci.m_friction = btScalar(1.0);
+    w->floor = std::make_unique<btRigidBody>(ci);
+    w->world.addRigidBody(w->floor.get(), kStaticGroup, btBroadphaseProxy::AllFilter ^ kStaticGroup);
+  }
   {
     btRigidBody::btRigidBodyConstructionInfo ci(0, nullptr, table_shape_);
     ci.m_startWorldTransform.setIdentity();

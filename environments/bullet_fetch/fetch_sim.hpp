@@ -46,6 +46,7 @@ struct SceneSpec {
   double object_mass = 2.0;
   double object_friction = 1.0;
   double table_friction = 0.5;  // Bullet multiplies the two bodies' coefficients
+  bool floor = true;            // a floor at z = 0 (friction 1.0) catches what leaves the table, as Gymnasium's does
   Eigen::Vector3d table_centre{1.3, 0.75, 0.2};
   Eigen::Vector3d table_half{0.25, 0.35, 0.2};
   Eigen::Isometry3d robot_base = Eigen::Isometry3d::Identity();
@@ -96,6 +97,7 @@ class Scene {
   std::vector<std::unique_ptr<btCollisionShape>> shapes_;  // owns every shape, shared by the worlds
   btCollisionShape *base_shape_ = nullptr;
   btCollisionShape *table_shape_ = nullptr;
+  btCollisionShape *floor_shape_ = nullptr;
   btCollisionShape *object_shape_ = nullptr;
   std::unique_ptr<btDefaultCollisionConfiguration> config_;  // outlives every world (their manifolds live in it)
   std::unique_ptr<World> world_;

@@ -54,7 +54,7 @@ inline const aacher_descriptor *descriptor(const std::string &id, const std::str
   return nullptr;
 }
 
-// One env instance with its observation buffers. `overrides` maps string/float setting keys to values.
+// One env instance with its observation buffers. `overrides` maps string/float/bool setting keys to values.
 class Env {
  public:
   explicit Env(const std::string &id, const std::map<std::string, std::string> &overrides = {},
@@ -66,8 +66,14 @@ class Env {
       aacher_setting s{d->params[k].key, d->params[k].default_value};
       auto it = overrides.find(s.key);
       if (it != overrides.end()) {
-        if (s.value.type == AACHER_PARAM_STRING) s.value.s = it->second.c_str();
-        if (s.value.type == AACHER_PARAM_FLOAT) s.value.f = std::stod(it->second);
+        if (s.value.type == AACHER_PARAM_STRING)
+          s.value.s = it->second.c_str();
+        else if (s.value.type == AACHER_PARAM_FLOAT)
+          s.value.f = std::stod(it->second);
+        else if (s.value.type == AACHER_PARAM_BOOL)
+          s.value.b = it->second == "true";
+        else
+          throw std::runtime_error("Env: setting '" + it->first + "' has a type this helper does not set");
       }
       items.push_back(s);
     }

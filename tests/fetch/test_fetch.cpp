@@ -160,7 +160,7 @@ TEST(Plugin, ListsFourTasksWithSettings) {
     EXPECT_STREQ(d->kind, AACHER_KIND_ENV);
     EXPECT_STREQ(d->interface_id, AACHER_ENV_INTERFACE);
     const bool slide = std::string(id) == "FetchSlide", reach = std::string(id) == "FetchReach";
-    ASSERT_EQ(d->param_count, reach ? 4u : 5u);
+    ASSERT_EQ(d->param_count, reach ? 4u : 6u);
     EXPECT_STREQ(d->params[0].key, "reward_type");
     EXPECT_STREQ(d->params[0].default_value.s, "sparse");
     EXPECT_STREQ(d->params[1].key, "distance_threshold");
@@ -171,6 +171,8 @@ TEST(Plugin, ListsFourTasksWithSettings) {
     if (!reach) {
       EXPECT_STREQ(d->params[4].key, slide ? "puck_friction" : "box_friction");
       EXPECT_DOUBLE_EQ(d->params[4].default_value.f, slide ? 1.0 : 0.5);
+      EXPECT_STREQ(d->params[5].key, "floor");
+      EXPECT_EQ(d->params[5].default_value.b, 1);
     }
     EXPECT_EQ(d->flags & AACHER_FLAG_NONDETERMINISTIC, 0u);
   }
@@ -558,6 +560,31 @@ TEST(Contact, FingersDragThePuckByItsFriction) {
 
 // PickAndPlace's finger command is relative, as Gymnasium's finger position actuators are: each finger's target is its
 // opening now plus a[3] metres, clipped to 0..0.05, so a[3] = 0 holds whatever opening the fingers have.
+// Gymnasium's Fetch scenes have a floor at z = 0; without one a box pushed off the table falls on for metres, and
+// its height and velocity blow up the observation normaliser's statistics.
+TEST(Floor, ABoxPushedOffTheTableLandsOnIt) {
+  for (const char *floor : {"true", "false"}) {
+    Env env("FetchPush", {{"floor", floor}});
+    env.reset(0);
+    V3 start{};
+    float lowest = 1.0f;
+    for (int t = 0; t < 50; ++t) {
+      const V3 grip = env.grip(), box = env.object();
+      if (t == 0) start = {box[0] - 0.07f, box[1], box[2]};
+      // Above the point behind the box, down to it, then on along +x through the table's far edge.
+      std::array<float, 4> a = t < 12   ? towards(grip, {start[0], start[1], start[2] + 0.1f}, -1)
+                               : t < 22 ? towards(grip, start, -1)
+                                        : std::array<float, 4>{1, 0, 0, -1};
+      env.step(a);
+      lowest = std::min(lowest, env.object()[2]);
+    }
+    if (std::string(floor) == "true")
+      EXPECT_NEAR(env.object()[2], 0.025f, 0.01f) << "the box should rest on the floor";
+    else
+      EXPECT_LT(lowest, -0.5f) << "without the floor the box falls on";
+  }
+}
+
 TEST(Fingers, ZeroActionHoldsTheOpening) {
   Env env("FetchPickAndPlace");
   env.reset(0);

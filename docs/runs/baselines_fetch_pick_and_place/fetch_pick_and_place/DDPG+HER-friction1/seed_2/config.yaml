@@ -6,6 +6,7 @@ env:
   distance_threshold: 0.05
   urdf: robots/fetch/fetch.urdf
   grip_command: relative
+  floor: false
   box_friction: 1.0
 agent:
   id: ddpg_her

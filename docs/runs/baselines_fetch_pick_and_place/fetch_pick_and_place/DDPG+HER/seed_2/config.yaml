@@ -6,6 +6,7 @@ env:
   distance_threshold: 0.05
   urdf: robots/fetch/fetch.urdf
   grip_command: accumulated
+  floor: false
 agent:
   id: ddpg_her
   hidden: 256
