@@ -6,7 +6,7 @@ if(NOT TARGET aacher_python)
   return()
 endif()
 foreach(name goal_env errors agent_loop checkpoint_eval threads gym pick_and_place_lift slide_outcomes
-             grasp_under_noise fetch_arm_response)
+             grasp_under_noise fetch_arm_response obs_stats)
   add_test(NAME python.${name} COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_${name}.py -v)
   set_tests_properties(python.${name} PROPERTIES
     ENVIRONMENT "PYTHONPATH=${AACHER_PYTHON_DIR};AACHER_BIN=$<TARGET_FILE:aacher>"
