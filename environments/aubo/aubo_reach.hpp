@@ -31,7 +31,8 @@ inline const char *const kRewardTypes[] = {"dense", "sparse"};
 
 // The reward: dense -||q - g||, sparse -(||q - g|| > threshold), success ||q - g|| < threshold (rad).
 inline aacher::sdk::DistanceReward make_reward(const aacher::sdk::Settings &s) {
-  return aacher::sdk::DistanceReward(kGoalDim, s.get_string("reward_type") == "dense", s.get_float("distance_threshold"));
+  const bool dense = s.get_string("reward_type") == "dense";
+  return aacher::sdk::DistanceReward(kGoalDim, dense, s.get_float("distance_threshold"));
 }
 
 // The spaces: observation [q, q - g] (8), achieved goal q, desired goal g (4 each), action 4-D in [-max_u, max_u].

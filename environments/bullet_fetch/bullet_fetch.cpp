@@ -182,7 +182,9 @@ class FetchEnv : public sdk::GoalEnv, public sdk::Renderable {
 
   const aacher_env_spec &spec() const override { return spaces_.spec(); }
   Indices goal_indices() const override { return {0, 1, 2}; }
-  std::unique_ptr<sdk::GoalReward> make_reward() const override { return std::make_unique<sdk::DistanceReward>(reward_); }
+  std::unique_ptr<sdk::GoalReward> make_reward() const override {
+    return std::make_unique<sdk::DistanceReward>(reward_);
+  }
   const void *extension(const char *id) override {
     return std::strcmp(id, AACHER_RENDER_EXTENSION) == 0 ? &render_table_ : nullptr;
   }

@@ -73,7 +73,9 @@ class Env : public sdk::GoalEnv {
 
   const aacher_env_spec &spec() const override { return spaces_.spec(); }
   Indices goal_indices() const override { return {0, 1, 2}; }
-  std::unique_ptr<sdk::GoalReward> make_reward() const override { return std::make_unique<sdk::DistanceReward>(reward_); }
+  std::unique_ptr<sdk::GoalReward> make_reward() const override {
+    return std::make_unique<sdk::DistanceReward>(reward_);
+  }
 
   void reset(uint64_t seed, float *const *obs) override {
     if (!obs || !obs[0] || !obs[1] || !obs[2])
