@@ -1,6 +1,7 @@
 """What the scripts that play a Fetch-like env share: the options --env, a repeatable --set KEY=VALUE and, where a
-script takes it, --urdf; and the env made from them, where a bad option or setting is an error (exit 1) that names
-it, not a traceback."""
+script takes it, --urdf; the env made from them; and, for those that play a saved agent, the checkpoint options
+and the agent loaded from them. A bad option, setting or checkpoint is an error (exit 1) that names it, not a
+traceback."""
 
 import sys
 
@@ -38,3 +39,20 @@ def make(prog, args):
         return aacher.make(args.env, **settings)
     except (ValueError, RuntimeError) as e:
         sys.exit(f"{prog}: {e}")
+
+
+def add_checkpoint(ap):
+    """Adds the positional checkpoint and --layernorm and --buffer-size, the agent settings it was saved with."""
+    ap.add_argument("checkpoint")
+    ap.add_argument("--layernorm", action="store_true", help="the checkpoint was made with LayerNorm")
+    ap.add_argument("--buffer-size", type=int, default=19000000, help="the run's agent.buffer_size")
+
+
+def load_agent(prog, env, args):
+    """The DDPG+HER agent of the parsed checkpoint options, for env; exits with '<prog>: <why>' where it fails."""
+    try:  # a bad agent setting raises aacher.ConfigError (a ValueError), a load's failure RuntimeError
+        agent = aacher.make_agent("ddpg_her", env, layernorm=args.layernorm, buffer_size=args.buffer_size)
+        agent.load(args.checkpoint)
+    except (ValueError, RuntimeError) as e:
+        sys.exit(f"{prog}: {e}")
+    return agent

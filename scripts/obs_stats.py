@@ -28,11 +28,9 @@ NAMES = (["grip"] * 3 + ["object"] * 3 + ["object-grip"] * 3 + ["fingers"] * 2 +
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("checkpoint")
+    env_args.add_checkpoint(ap)
     ap.add_argument("--episodes", type=int, default=60)
     ap.add_argument("--explore", action="store_true", help="act with the agent's training exploration")
-    ap.add_argument("--layernorm", action="store_true", help="the checkpoint was made with LayerNorm")
-    ap.add_argument("--buffer-size", type=int, default=19000000, help="the run's agent.buffer_size")
     env_args.add(ap, env_help="the env to play it on (default FetchPickAndPlace; or MujocoFetchPickAndPlace)",
                  urdf_help="the run's env.urdf, where it is not the plugin's default arm")
     args = ap.parse_args()
@@ -42,11 +40,7 @@ def main():
     if env.observation_space["observation"].shape[0] != len(NAMES):
         sys.exit(f"obs_stats: {args.env} has no object in its observation")
 
-    try:  # a bad agent setting raises aacher.ConfigError (a ValueError), a load's failure RuntimeError
-        agent = aacher.make_agent("ddpg_her", env, layernorm=args.layernorm, buffer_size=args.buffer_size)
-        agent.load(args.checkpoint)
-    except (ValueError, RuntimeError) as e:
-        sys.exit(f"obs_stats: {e}")
+    agent = env_args.load_agent("obs_stats", env, args)
 
     rows = []
     for seed in aacher.eval_seeds(11, args.episodes):

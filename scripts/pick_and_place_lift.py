@@ -44,10 +44,8 @@ def episode(env, agent, seed, explore):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("checkpoint")
+    env_args.add_checkpoint(ap)
     ap.add_argument("--episodes", type=int, default=200)
-    ap.add_argument("--layernorm", action="store_true", help="the checkpoint was made with LayerNorm")
-    ap.add_argument("--buffer-size", type=int, default=19000000, help="the run's agent.buffer_size")
     env_args.add(ap, env_help="the env to play it on (default FetchPickAndPlace; or MujocoFetchPickAndPlace)",
                  urdf_help="the run's env.urdf, where it is not the plugin's default arm")
     args = ap.parse_args()
@@ -55,11 +53,7 @@ def main():
         sys.exit(f"pick_and_place_lift: --episodes must be at least 1, got {args.episodes}")
     env = env_args.make("pick_and_place_lift", args)
 
-    try:  # a bad agent setting raises aacher.ConfigError (a ValueError), a load's failure RuntimeError
-        agent = aacher.make_agent("ddpg_her", env, layernorm=args.layernorm, buffer_size=args.buffer_size)
-        agent.load(args.checkpoint)
-    except (ValueError, RuntimeError) as e:
-        sys.exit(f"pick_and_place_lift: {e}")
+    agent = env_args.load_agent("pick_and_place_lift", env, args)
 
     test = np.array([episode(env, agent, s, False) for s in aacher.eval_seeds(7, args.episodes)])
     air = test[:, 0] > 0.01  # goals raised by at least 1 cm; the others lie on the table
