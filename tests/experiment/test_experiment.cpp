@@ -924,6 +924,26 @@ TEST(Cli, SigkillMidEpochThenResumeGivesTheSameCsv) {
   ASSERT_GE(rows_at_kill, 2u);
   ASSERT_LT(rows_at_kill, 5u) << "the run finished before the kill";
 
+  // Starting the killed run afresh by mistake is refused and touches nothing; --overwrite starts it again.
+  const std::string again = (fs::path(dir) / "again").string();
+  fs::remove_all(again);
+  fs::copy(killed, again, fs::copy_options::recursive);
+  const std::string latest = aacher::read_file((fs::path(again) / "checkpoints" / "latest").string());
+  pid = spawn_aacher({"train", config, "--run-dir", again}, log);
+  ASSERT_GT(pid, 0);
+  EXPECT_EQ(wait_exit(pid), 2) << log_text();
+  EXPECT_NE(log_text().find("run folder '" + again + "' holds an unfinished run (" + std::to_string(rows_at_kill) +
+                            " of 5 epochs, with a checkpoint): continue it with `aacher train --resume " + again +
+                            "`, or give --overwrite"),
+            std::string::npos)
+      << log_text();
+  EXPECT_EQ(read_csv((fs::path(again) / "progress.csv").string()).rows.size(), rows_at_kill);
+  EXPECT_EQ(aacher::read_file((fs::path(again) / "checkpoints" / "latest").string()), latest);
+  pid = spawn_aacher({"train", config, "--run-dir", again, "--overwrite"}, log);
+  ASSERT_GT(pid, 0);
+  ASSERT_EQ(wait_exit(pid), 0) << log_text();
+  EXPECT_EQ(reproducible(progress_of(again)), reproducible(progress_of(whole))) << log_text();
+
   pid = spawn_aacher({"train", "--resume", killed}, log);
   ASSERT_GT(pid, 0);
   ASSERT_EQ(wait_exit(pid), 0) << log_text();

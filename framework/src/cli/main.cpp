@@ -75,12 +75,19 @@ void add_run_commands(CLI::App &app, Cli &c) {
   c.train = app.add_subcommand("train", "train an agent on an env as the config says");
   c.train->add_option("CONFIG", ro.config, "the experiment config (YAML)")->type_name("CONFIG");
   add_sets(c.train);
-  c.train->add_option("--resume", ro.resume, "continue the run in RUN_DIR from its last complete epoch (uses RUN_DIR/config.yaml)")
-      ->type_name("RUN_DIR");
+  CLI::Option *resume =
+      c.train
+          ->add_option("--resume", ro.resume,
+                       "continue the run in RUN_DIR from its last complete epoch (uses RUN_DIR/config.yaml)")
+          ->type_name("RUN_DIR");
   c.train->add_option("--run-dir", ro.run_dir, "write the results here instead of the config's run_dir")->type_name("DIR");
   c.train->add_option("--threads", ro.threads, "worker threads (sets train.agent_threads and train.rollout_threads)")
       ->type_name("N")
       ->check(CLI::Range(1, 256));
+  c.train->add_flag("--overwrite", ro.overwrite,
+                    "start afresh in a run folder that holds an unfinished run, deleting its checkpoints "
+                    "(without it such a folder is refused: --resume continues it)")
+      ->excludes(resume);
   c.train->add_flag("--profile", ro.profile, "print where the run's time went at the end (act, env steps, store, train, checkpoints)");
   c.eval = app.add_subcommand("eval", "run test episodes with a saved agent and print the metrics");
   c.eval->add_option("CONFIG", ro.config, "the experiment config (YAML), e.g. RUN_DIR/config.yaml")

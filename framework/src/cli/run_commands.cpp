@@ -11,6 +11,7 @@
 #include "mpi_session.hpp"
 #include "plugins/plugin_host.hpp"
 #include "run/experiment.hpp"
+#include "sweep/sweep.hpp"
 
 namespace fs = std::filesystem;
 
@@ -95,6 +96,13 @@ int cmd_train(const RunOptions &o) {
   ph.load_all(default_search_path());
   const ResolvedConfig rc = load_config(path, sets, ph, schema);
   log_debug("resolved config:\n" + rc.yaml);
+  // A fresh start deletes the folder's checkpoints: never those of a run that --resume could still continue.
+  if (o.resume.empty() && !o.overwrite && run_state(rc.run_dir) == RunState::resume) {
+    const RunEpochs e = run_epochs(rc.run_dir);
+    throw ConfigError("run folder '" + rc.run_dir + "' holds an unfinished run (" + std::to_string(e.done) + " of " +
+                      std::to_string(e.total) + " epochs, with a checkpoint): continue it with `aacher train --resume " +
+                      rc.run_dir + "`, or give --overwrite to start it again from epoch 0");
+  }
   ExperimentInputs in = make_inputs(rc, ph);
   in.profile = o.profile;
   return run_train(in, !o.resume.empty());

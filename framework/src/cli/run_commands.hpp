@@ -17,6 +17,7 @@ struct RunOptions {
   std::vector<std::string> sets;     // every --set
   int threads = 0;                   // train --threads N (0: the config's)
   bool profile = false;              // train --profile
+  bool overwrite = false;            // train --overwrite
 };
 
 // Runs train (or eval) and returns the exit code: 0, 1 for a runtime failure, 2 for a config error. Under mpirun
