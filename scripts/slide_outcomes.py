@@ -7,7 +7,7 @@ never struck (moved less than 1 cm), short of the goal, past it, or wide of the 
 than the error along it).
 
   PYTHONPATH=build/python /usr/bin/python3 scripts/slide_outcomes.py RUN_DIR/checkpoints/epoch_0030.agent \
-      [--puck-friction the run's env.puck_friction] [--urdf the run's env.urdf]
+      [--set KEY=VALUE for each of the run's env settings, e.g. puck_friction=0.2 floor=false] [--urdf FILE]
 
 The agent's settings are those of configs/baselines/fetch_slide.yaml (3 x 256, no LayerNorm, a buffer of 19e6
 transitions); a checkpoint only loads into the network shape and buffer size it was saved with.
@@ -19,6 +19,7 @@ import sys
 import numpy as np
 
 import aacher
+import env_args
 
 BINS = (0.0, 0.2, 0.4, 0.6, 1.0)  # goal distance from the puck's start, metres
 
@@ -41,26 +42,16 @@ def episode(env, agent, seed):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("checkpoint")
+    env_args.add_checkpoint(ap)
+    env_args.add(ap, env_help="the env id (default FetchSlide)",
+                 urdf_help="the run's env.urdf, where it is not the plugin's default arm")
+    ap.set_defaults(env="FetchSlide")
     ap.add_argument("--episodes", type=int, default=200)
-    ap.add_argument("--buffer-size", type=int, default=19000000, help="the run's agent.buffer_size")
-    ap.add_argument("--puck-friction", type=float, help="the run's env.puck_friction, where it is not the default")
-    ap.add_argument("--urdf", help="the run's env.urdf, where it is not the plugin's default arm")
     args = ap.parse_args()
     if args.episodes < 1:
         sys.exit(f"slide_outcomes: --episodes must be at least 1, got {args.episodes}")
-
-    settings = {}
-    if args.urdf:
-        settings["urdf"] = args.urdf
-    if args.puck_friction is not None:
-        settings["puck_friction"] = args.puck_friction
-    try:  # a bad setting raises aacher.ConfigError (a ValueError), a plugin's or a load's failure RuntimeError
-        env = aacher.make("FetchSlide", **settings)
-        agent = aacher.make_agent("ddpg_her", env, layernorm=False, buffer_size=args.buffer_size)
-        agent.load(args.checkpoint)
-    except (ValueError, RuntimeError) as e:
-        sys.exit(f"slide_outcomes: {e}")
+    env = env_args.make("slide_outcomes", args)
+    agent = env_args.load_agent("slide_outcomes", env, args)
 
     r = np.array([episode(env, agent, s) for s in aacher.eval_seeds(7, args.episodes)])
     dist, ok, moved, along, across = r.T

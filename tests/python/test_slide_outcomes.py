@@ -19,7 +19,7 @@ class SlideOutcomes(checkpoint_script.Errors, unittest.TestCase):
     def test_counts_add_up(self):
         with tempfile.TemporaryDirectory() as tmp:
             path = checkpoint_script.untrained_checkpoint("FetchSlide", tmp)
-            outs = {f: run(SCRIPT, path, "--episodes", str(EPISODES), "--puck-friction", f)
+            outs = {f: run(SCRIPT, path, "--episodes", str(EPISODES), "--set", f"puck_friction={f}")
                     for f in ("0.2", "1.0")}
         for out in outs.values():
             self.assertEqual(out.returncode, 0, out.stderr)
@@ -38,7 +38,7 @@ class SlideOutcomes(checkpoint_script.Errors, unittest.TestCase):
 
     def test_bad_puck_friction(self):
         checkpoint_script.expect_errors(
-            self, SCRIPT, ((["/nonexistent/epoch_0001.agent", "--puck-friction", "5"], "puck_friction"),))
+            self, SCRIPT, ((["/nonexistent/epoch_0001.agent", "--set", "puck_friction=5"], "puck_friction"),))
 
 
 if __name__ == "__main__":
