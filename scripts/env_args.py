@@ -42,16 +42,20 @@ def make(prog, args):
 
 
 def add_checkpoint(ap):
-    """Adds the positional checkpoint and --layernorm and --buffer-size, the agent settings it was saved with."""
+    """Adds the positional checkpoint; --layernorm and --buffer-size, the agent settings it was saved with; and
+    --trained-on, to play a checkpoint of another env with the same spaces (e.g. from MuJoCo on Bullet)."""
     ap.add_argument("checkpoint")
     ap.add_argument("--layernorm", action="store_true", help="the checkpoint was made with LayerNorm")
     ap.add_argument("--buffer-size", type=int, default=19000000, help="the run's agent.buffer_size")
+    ap.add_argument("--trained-on", metavar="ENV_ID",
+                    help="the env the checkpoint was trained on, where it is not --env (it needs --env's spaces)")
 
 
 def load_agent(prog, env, args):
     """The DDPG+HER agent of the parsed checkpoint options, for env; exits with '<prog>: <why>' where it fails."""
     try:  # a bad agent setting raises aacher.ConfigError (a ValueError), a load's failure RuntimeError
-        agent = aacher.make_agent("ddpg_her", env, layernorm=args.layernorm, buffer_size=args.buffer_size)
+        agent = aacher.make_agent("ddpg_her", env, trained_on=args.trained_on, layernorm=args.layernorm,
+                                  buffer_size=args.buffer_size)
         agent.load(args.checkpoint)
     except (ValueError, RuntimeError) as e:
         sys.exit(f"{prog}: {e}")

@@ -9,6 +9,7 @@ start, which bounds how many hindsight goals in the air the replay buffer gets.
 
   PYTHONPATH=build/python /usr/bin/python3 scripts/pick_and_place_lift.py RUN_DIR/checkpoints/epoch_0017.agent \
       [--urdf the run's env.urdf] [--env MujocoFetchPickAndPlace --set assets=DIR]
+      [--trained-on MujocoFetchPickAndPlace: a checkpoint trained in the other simulator, played in --env's]
 
 The agent's settings are those of configs/baselines/fetch_pick_and_place.yaml (3 x 256, no LayerNorm, a buffer of
 19e6 transitions); a checkpoint only loads into the network shape and buffer size it was saved with.

@@ -20,8 +20,13 @@ namespace aacher::host::binding {
 
 class Agent {
  public:
-  Agent(const std::string &id, const Env &env, const py::object &plugin, uint64_t seed, const py::dict &settings)
-      : host_(env.host()), reward_(env.reward()), env_id_(env.resolved().id), layout_(env.layout()) {
+  // trained_on: the env id the agent is set up for, where not env's own (it plays that env's checkpoints on env).
+  Agent(const std::string &id, const Env &env, const py::object &plugin, uint64_t seed, const py::dict &settings,
+        const std::string &trained_on)
+      : host_(env.host()),
+        reward_(env.reward()),
+        env_id_(trained_on.empty() ? env.resolved().id : trained_on),
+        layout_(env.layout()) {
     resolved_ = resolve("aacher.make_agent", "agent", AACHER_KIND_AGENT, id, plugin, settings, *host_);
     agent_ = static_cast<aacher_agent *>(create(resolved_, "agent", *host_));
     // The setup a run's worker 0 does with config seed `seed` (and the train section's default threads).

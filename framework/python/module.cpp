@@ -51,8 +51,10 @@ PYBIND11_MODULE(_aacher, m) {
                              [](const Env &e) { return (e.resolved().desc->flags & AACHER_FLAG_NONDETERMINISTIC) != 0; });
 
   py::class_<Agent>(m, "Agent")
-      .def(py::init<const std::string &, const Env &, const py::object &, uint64_t, const py::dict &>(), py::arg("id"),
-           py::arg("env"), py::arg("plugin"), py::arg("seed"), py::arg("settings"))
+      .def(py::init<const std::string &, const Env &, const py::object &, uint64_t, const py::dict &,
+                    const std::string &>(),
+           py::arg("id"), py::arg("env"), py::arg("plugin"), py::arg("seed"), py::arg("settings"),
+           py::arg("trained_on"))
       .def("act", &Agent::act, py::arg("observation"), py::arg("desired_goal"), py::arg("explore"), py::arg("want_q"))
       .def("store_episodes", &Agent::store_episodes, py::arg("episodes"))
       .def("train", &Agent::train, py::arg("batches"))

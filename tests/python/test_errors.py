@@ -103,6 +103,24 @@ class PluginFailures(unittest.TestCase):
                 agent.load(truncated)
         np.testing.assert_array_equal(agent.act(obs), before)  # refused files leave the agent unchanged
 
+    def test_another_envs_checkpoint_loads_only_where_trained_on_names_it(self):
+        push, pnp = aacher.make("FetchPush"), aacher.make("FetchPickAndPlace")  # the same spaces
+        trained = aacher.make_agent("ddpg_her", push, seed=3, hidden=16, layers=1)
+        obs, _ = pnp.reset(seed=1)
+        with tempfile.TemporaryDirectory() as tmp:
+            path = os.path.join(tmp, "push.agent")
+            trained.save(path)
+            with self.assertRaisesRegex(RuntimeError, "trained on env 'FetchPush', this agent is set up for "
+                                                      "'FetchPickAndPlace'"):
+                aacher.make_agent("ddpg_her", pnp, hidden=16, layers=1).load(path)
+            agent = aacher.make_agent("ddpg_her", pnp, trained_on="FetchPush", hidden=16, layers=1)
+            self.assertFalse(np.array_equal(agent.act(obs), trained.act(obs)))
+            agent.load(path)
+            with self.assertRaisesRegex(RuntimeError, "env shape obs 25 goal 3 action 4, this agent has obs 10"):
+                aacher.make_agent("ddpg_her", aacher.make("FetchReach"), trained_on="FetchPush", hidden=16,
+                                  layers=1).load(path)
+        np.testing.assert_array_equal(agent.act(obs), trained.act(obs))
+
     def test_bad_agent_inputs(self):
         env = aacher.make("PointMass")
         agent = aacher.make_agent("ddpg_her", env, hidden=16, layers=1)

@@ -11,8 +11,8 @@ class Agent:
     or a batch with leading dimensions) and returns actions; store_episodes, train and update_targets are the
     steps of the host's loop; load(checkpoint) restores a run's agent."""
 
-    def __init__(self, agent_id, env, plugin=None, seed=0, **settings):
-        self._agent = _aacher.Agent(agent_id, env._env, plugin, seed, settings)
+    def __init__(self, agent_id, env, plugin=None, seed=0, trained_on=None, **settings):
+        self._agent = _aacher.Agent(agent_id, env._env, plugin, seed, settings, trained_on or "")
         self._obs_shape = tuple(env.observation_space[env._env.goal_keys[0]].shape)
         self._goal_shape = tuple(env.observation_space[env._env.goal_keys[2]].shape)
         self._keys = env._env.goal_keys
@@ -68,14 +68,16 @@ class Agent:
     def load(self, checkpoint):
         """Restores a checkpoint: a run folder of `aacher train` (its latest complete epoch), its checkpoints
         folder, or an agent file. A run's checkpoint must be of this agent and env; the agent must have the
-        settings it was trained with. Returns the agent file loaded."""
+        settings it was trained with (make_agent's trained_on names another env). Returns the agent file loaded."""
         return self._agent.load(str(checkpoint))
 
     def __repr__(self):
         return f"<aacher.Agent {self.agent_id} ({self._agent.plugin})>"
 
 
-def make_agent(agent_id, env, plugin=None, seed=0, **settings):
+def make_agent(agent_id, env, plugin=None, seed=0, trained_on=None, **settings):
     """An agent for env: agent_id a descriptor id (aacher, ddpg_her), settings its settings. seed plays the part of
-    a config's top-level seed: the agent starts as `aacher train` with that seed starts it."""
-    return Agent(agent_id, env, plugin=plugin, seed=seed, **settings)
+    a config's top-level seed: the agent starts as `aacher train` with that seed starts it. trained_on names
+    another env id with env's spaces: the agent then loads that env's checkpoints (which are otherwise refused)
+    and plays them on env, e.g. a policy trained on MujocoFetchPickAndPlace played on FetchPickAndPlace."""
+    return Agent(agent_id, env, plugin=plugin, seed=seed, trained_on=trained_on, **settings)
