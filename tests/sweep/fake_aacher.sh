@@ -56,7 +56,8 @@ fi
 for ((e = start; e < epochs; ++e)); do
   sleep "${FAKE_SLEEP:-0.05}"
   echo "$e,0.$seed$e,-$e.5,-$seed,$e" >> "$dir/progress.csv"
-  printf 'epoch_%04d\n' "$e" > "$dir/checkpoints/latest"
+  # Atomically, as the real loop commits it: a test that sees `latest` must never read it half-written.
+  printf 'epoch_%04d\n' "$e" > "$dir/checkpoints/latest.tmp" && mv "$dir/checkpoints/latest.tmp" "$dir/checkpoints/latest"
   if [ "$seed" = "${FAKE_HANG_SEED:-}" ] && [ -e "${FAKE_HANG_FILE:-/nonexistent}" ]; then
     exec sleep 1000  # one process that dies of the signal (a bash loop may survive a SIGINT between commands)
   fi
