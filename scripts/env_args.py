@@ -28,7 +28,10 @@ def scalar(text):
 
 
 def make(prog, args):
-    """The env the parsed options name; exits with '<prog>: <why>' where they are bad."""
+    """The env the parsed options name; exits with '<prog>: <why>' where they are bad (also an --episodes below 1,
+    where the script has that option)."""
+    if getattr(args, "episodes", 1) < 1:
+        sys.exit(f"{prog}: --episodes must be at least 1, got {args.episodes}")
     settings = {"urdf": args.urdf} if getattr(args, "urdf", None) else {}
     for item in args.set:
         key, eq, value = item.partition("=")
@@ -41,10 +44,12 @@ def make(prog, args):
         sys.exit(f"{prog}: {e}")
 
 
-def add_checkpoint(ap):
-    """Adds the positional checkpoint; --layernorm and --buffer-size, the agent settings it was saved with; and
-    --trained-on, to play a checkpoint of another env with the same spaces (e.g. from MuJoCo on Bullet)."""
+def add_checkpoint(ap, episodes):
+    """Adds the positional checkpoint; --episodes, how many to play (default episodes); --layernorm and
+    --buffer-size, the agent settings it was saved with; and --trained-on, to play a checkpoint of another env with
+    the same spaces (e.g. from MuJoCo on Bullet)."""
     ap.add_argument("checkpoint")
+    ap.add_argument("--episodes", type=int, default=episodes)
     ap.add_argument("--layernorm", action="store_true", help="the checkpoint was made with LayerNorm")
     ap.add_argument("--buffer-size", type=int, default=19000000, help="the run's agent.buffer_size")
     ap.add_argument("--trained-on", metavar="ENV_ID",

@@ -70,8 +70,6 @@ def main():
     ap.add_argument("--untrained", action="store_true", help="a zero action in place of the scripted one")
     ap.add_argument("--episodes", type=int, default=300)
     args = ap.parse_args()
-    if args.episodes < 1:
-        sys.exit(f"grasp_under_noise: --episodes must be at least 1, got {args.episodes}")
     env = env_args.make("grasp_under_noise", args)
     if env.observation_space["observation"].shape != (25,):
         sys.exit(f"grasp_under_noise: {args.env} has no object in its observation (25 elements expected)")

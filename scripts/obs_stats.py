@@ -28,14 +28,11 @@ NAMES = (["grip"] * 3 + ["object"] * 3 + ["object-grip"] * 3 + ["fingers"] * 2 +
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    env_args.add_checkpoint(ap)
-    ap.add_argument("--episodes", type=int, default=60)
+    env_args.add_checkpoint(ap, episodes=60)
     ap.add_argument("--explore", action="store_true", help="act with the agent's training exploration")
     env_args.add(ap, env_help="the env to play it on (default FetchPickAndPlace; or MujocoFetchPickAndPlace)",
                  urdf_help="the run's env.urdf, where it is not the plugin's default arm")
     args = ap.parse_args()
-    if args.episodes < 1:
-        sys.exit(f"obs_stats: --episodes must be at least 1, got {args.episodes}")
     env = env_args.make("obs_stats", args)
     if env.observation_space["observation"].shape[0] != len(NAMES):
         sys.exit(f"obs_stats: {args.env} has no object in its observation")

@@ -16,7 +16,6 @@ The agent's settings are those of configs/baselines/fetch_pick_and_place.yaml (3
 """
 
 import argparse
-import sys
 
 import numpy as np
 
@@ -45,13 +44,10 @@ def episode(env, agent, seed, explore):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    env_args.add_checkpoint(ap)
-    ap.add_argument("--episodes", type=int, default=200)
+    env_args.add_checkpoint(ap, episodes=200)
     env_args.add(ap, env_help="the env to play it on (default FetchPickAndPlace; or MujocoFetchPickAndPlace)",
                  urdf_help="the run's env.urdf, where it is not the plugin's default arm")
     args = ap.parse_args()
-    if args.episodes < 1:
-        sys.exit(f"pick_and_place_lift: --episodes must be at least 1, got {args.episodes}")
     env = env_args.make("pick_and_place_lift", args)
 
     agent = env_args.load_agent("pick_and_place_lift", env, args)

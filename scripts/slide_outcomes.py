@@ -14,7 +14,6 @@ transitions); a checkpoint only loads into the network shape and buffer size it 
 """
 
 import argparse
-import sys
 
 import numpy as np
 
@@ -42,14 +41,11 @@ def episode(env, agent, seed):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    env_args.add_checkpoint(ap)
+    env_args.add_checkpoint(ap, episodes=200)
     env_args.add(ap, env_help="the env id (default FetchSlide)",
                  urdf_help="the run's env.urdf, where it is not the plugin's default arm")
     ap.set_defaults(env="FetchSlide")
-    ap.add_argument("--episodes", type=int, default=200)
     args = ap.parse_args()
-    if args.episodes < 1:
-        sys.exit(f"slide_outcomes: --episodes must be at least 1, got {args.episodes}")
     env = env_args.make("slide_outcomes", args)
     agent = env_args.load_agent("slide_outcomes", env, args)
 
