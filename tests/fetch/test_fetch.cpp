@@ -558,8 +558,6 @@ TEST(Contact, FingersDragThePuckByItsFriction) {
   EXPECT_GT(mean, 1.0);
 }
 
-// PickAndPlace's finger command is relative, as Gymnasium's finger position actuators are: each finger's target is its
-// opening now plus a[3] metres, clipped to 0..0.05, so a[3] = 0 holds whatever opening the fingers have.
 // Gymnasium's Fetch scenes have a floor at z = 0; without one a box pushed off the table falls on for metres, and
 // its height and velocity blow up the observation normaliser's statistics.
 TEST(Floor, ABoxPushedOffTheTableLandsOnIt) {
@@ -585,6 +583,8 @@ TEST(Floor, ABoxPushedOffTheTableLandsOnIt) {
   }
 }
 
+// PickAndPlace's finger command is relative, as Gymnasium's finger position actuators are: each finger's target is its
+// opening now plus a[3] metres, clipped to 0..0.05, so a[3] = 0 holds whatever opening the fingers have.
 TEST(Fingers, ZeroActionHoldsTheOpening) {
   Env env("FetchPickAndPlace");
   env.reset(0);
