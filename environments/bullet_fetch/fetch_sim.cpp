@@ -46,6 +46,7 @@ bool is_site(const RobotModel &m, int link) {
 
 constexpr int kStaticGroup = btBroadphaseProxy::StaticFilter;
 constexpr int kDynamicGroup = btBroadphaseProxy::DefaultFilter;
+constexpr int kObjectGroup = kDynamicGroup | btBroadphaseProxy::DebrisFilter;
 constexpr double kRobotFriction = 1.0;
 
 }  // namespace
@@ -399,7 +400,9 @@ void Scene::start(const SceneStart &s) {
     ci.m_startWorldTransform.setIdentity();
     ci.m_friction = btScalar(1.0);
     w->floor = std::make_unique<btRigidBody>(ci);
-    w->world.addRigidBody(w->floor.get(), kStaticGroup, btBroadphaseProxy::AllFilter ^ kStaticGroup);
+    // Only the object can reach the floor. A plane's bounding box is all of space, so a floor that also took the
+    // robot's links would pair with each of them in the broadphase and cost a narrowphase test per substep.
+    w->world.addRigidBody(w->floor.get(), kStaticGroup, kObjectGroup ^ kDynamicGroup);
   }
   {
     btRigidBody::btRigidBodyConstructionInfo ci(0, nullptr, table_shape_);
@@ -418,7 +421,7 @@ void Scene::start(const SceneStart &s) {
     ci.m_friction = btScalar(spec_.object_friction);
     w->object = std::make_unique<btRigidBody>(ci);
     w->object->setActivationState(DISABLE_DEACTIVATION);
-    w->world.addRigidBody(w->object.get(), kDynamicGroup, btBroadphaseProxy::AllFilter);
+    w->world.addRigidBody(w->object.get(), kObjectGroup, btBroadphaseProxy::AllFilter);
   }
   world_ = std::move(w);
   set_targets(s.arm_q, ArmVector::Zero(), Eigen::Vector2d::Constant(s.finger_q));

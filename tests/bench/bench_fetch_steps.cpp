@@ -32,12 +32,22 @@ void env_steps(benchmark::State &state, const char *id) {
   steps_of(state, env);
 }
 
+// The earlier object tasks (no floor, the accumulated grip command), for what the current ones cost more.
+void earlier_env_steps(benchmark::State &state, const char *id) {
+  fetch_test::Env env(id, {{"floor", "false"}, {"grip_command", "accumulated"}});
+  steps_of(state, env);
+}
+
 }  // namespace
 
 BENCHMARK_CAPTURE(env_steps, FetchReach, "FetchReach")->Unit(benchmark::kMicrosecond)->UseRealTime();
 BENCHMARK_CAPTURE(env_steps, FetchPush, "FetchPush")->Unit(benchmark::kMicrosecond)->UseRealTime();
 BENCHMARK_CAPTURE(env_steps, FetchSlide, "FetchSlide")->Unit(benchmark::kMicrosecond)->UseRealTime();
 BENCHMARK_CAPTURE(env_steps, FetchPickAndPlace, "FetchPickAndPlace")->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK_CAPTURE(earlier_env_steps, FetchPush_earlier, "FetchPush")->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK_CAPTURE(earlier_env_steps, FetchPickAndPlace_earlier, "FetchPickAndPlace")
+    ->Unit(benchmark::kMicrosecond)
+    ->UseRealTime();
 // Two instances on two threads (each its own env): per-thread rate, and the total over both.
 BENCHMARK_CAPTURE(env_steps, FetchPush_2threads, "FetchPush")->Unit(benchmark::kMicrosecond)->UseRealTime()->Threads(2);
 
