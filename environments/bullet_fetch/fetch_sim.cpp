@@ -46,7 +46,8 @@ bool is_site(const RobotModel &m, int link) {
 
 constexpr int kStaticGroup = btBroadphaseProxy::StaticFilter;
 constexpr int kDynamicGroup = btBroadphaseProxy::DefaultFilter;
-constexpr int kObjectGroup = kDynamicGroup | btBroadphaseProxy::DebrisFilter;
+constexpr int kObjectBit = btBroadphaseProxy::DebrisFilter;  // the object alone carries it: the floor's mask
+constexpr int kObjectGroup = kDynamicGroup | kObjectBit;
 constexpr double kRobotFriction = 1.0;
 
 }  // namespace
@@ -402,7 +403,7 @@ void Scene::start(const SceneStart &s) {
     w->floor = std::make_unique<btRigidBody>(ci);
     // Only the object can reach the floor. A plane's bounding box is all of space, so a floor that also took the
     // robot's links would pair with each of them in the broadphase and cost a narrowphase test per substep.
-    w->world.addRigidBody(w->floor.get(), kStaticGroup, kObjectGroup ^ kDynamicGroup);
+    w->world.addRigidBody(w->floor.get(), kStaticGroup, kObjectBit);
   }
   {
     btRigidBody::btRigidBodyConstructionInfo ci(0, nullptr, table_shape_);
