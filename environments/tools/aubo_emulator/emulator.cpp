@@ -3,6 +3,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "arcs.hpp"
@@ -97,8 +98,16 @@ int Emulator::servo_joint(const json &params) {
   log_line("servo", q, code);
   if (code != 0) return code;
   last_target = q;
+  last_servo = Clock::now();
   if (f.frozen) return 0;  // accepted, but the arm is blocked where it is
   sim->command({q[0], q[1], q[2], q[3]});
+  advance_pending = true;  // simulated once the answer is out, as the arm moves while the client waits
+  return 0;
+}
+
+void Emulator::advance() {
+  if (!advance_pending) return;
+  advance_pending = false;
   sim->advance();
   if (collisions) {
     const std::string c = sim->collision();
@@ -108,7 +117,6 @@ int Emulator::servo_joint(const json &params) {
       sim->set_state(sim->q());
     }
   }
-  return 0;
 }
 
 int Emulator::move_joint(const json &params) {
@@ -124,10 +132,86 @@ int Emulator::move_joint(const json &params) {
 }
 
 int Emulator::stop_joint() {
+  if (f.stop_count != 0) {  // refused: the arm goes on
+    if (f.stop_count > 0) --f.stop_count;
+    log_line("stop", arm(), f.stop_code);
+    return f.stop_code;
+  }
   sim->set_state(sim->q());
   last_target = arm();
   log_line("stop", last_target, 0);
   return 0;
+}
+
+void Emulator::halt(const char *what, int code) {
+  sim->set_state(sim->q());
+  last_target = arm();
+  servo_mode = false;
+  log_line(what, last_target, code);
+}
+
+int Emulator::check_timers(int cap) {
+  const auto now = Clock::now();
+  auto ms_until = [&](Clock::time_point t) {
+    return static_cast<int>(std::chrono::duration_cast<std::chrono::milliseconds>(t - now).count()) + 1;
+  };
+  int wait = cap;
+  if (servo_mode && servo_timeout_periods > 0) {
+    const auto due = last_servo + std::chrono::duration_cast<Clock::duration>(
+                                      std::chrono::duration<double>(servo_timeout_periods * sim_period));
+    if (now >= due) {
+      std::fprintf(stderr, "aubo_emulator: servo timeout: no servoJoint for %d periods, arm stopped, servo mode off\n",
+                   servo_timeout_periods);
+      halt("timeout", 0);
+    } else {
+      wait = std::min(wait, ms_until(due));
+    }
+  }
+  for (auto it = watchdogs.begin(); it != watchdogs.end();) {
+    const auto due = it->second.fed + std::chrono::duration_cast<Clock::duration>(
+                                          std::chrono::duration<double>(it->second.timeout));
+    if (now < due) {
+      wait = std::min(wait, ms_until(due));
+      ++it;
+      continue;
+    }
+    const int action = it->second.action;
+    std::fprintf(stderr, "aubo_emulator: watchdog '%s' fired (action %d)\n", it->first.c_str(), action);
+    if (action == 3) safety_mode = arcs::kProtectiveStop;
+    if (action != 0) halt("watchdog", action);
+    it = watchdogs.erase(it);  // a watchdog that fired is deleted
+  }
+  return std::max(wait, 0);
+}
+
+void Emulator::chatter(Client &c) const {
+  if (f.chatter < 0 || !c.robot || c.out.size() > 65536) return;
+  const std::string line = f.chatter == 0 ? "x\n" : "{\"jsonrpc\": \"2.0\", \"id\": 123456789, \"result\": 0}\n";
+  for (int k = 0; k < 1000; ++k) c.out += line;
+}
+
+// RegisterControl: named variables and the watchdog that watches one of them (not scoped by the robot's name).
+json Emulator::register_call(const std::string &call, const json &params) {
+  if (call == "setWatchDog") {  // [key, timeout s (>= 0.1), action 0..3]
+    if (!params.is_array() || params.size() != 3 || !params[0].is_string() || !params[1].is_number() ||
+        !params[2].is_number_integer())
+      throw std::invalid_argument("params must be [key, timeout, action]");
+    const double timeout = params[1].get<double>();
+    const int action = params[2].get<int>();
+    if (!(timeout >= 0.1) || action < 0 || action > 3)
+      throw std::invalid_argument("timeout must be >= 0.1 s and action 0..3");
+    watchdogs[params[0].get<std::string>()] = {timeout, action, Clock::now()};
+    return 0;
+  }
+  if (call == "setInt32") {  // [key, value]: writes the variable, which feeds its watchdog
+    if (!params.is_array() || params.size() != 2 || !params[0].is_string() || !params[1].is_number_integer())
+      throw std::invalid_argument("params must be [key, value]");
+    const std::string key = params[0];
+    named_ints[key] = params[1].get<int64_t>();
+    if (const auto w = watchdogs.find(key); w != watchdogs.end()) w->second.fed = Clock::now();
+    return 0;
+  }
+  throw std::out_of_range("method not found: RegisterControl." + call);
 }
 
 json Emulator::inject(const json &params, int from_fd) {
@@ -170,6 +254,11 @@ json Emulator::inject(const json &params, int from_fd) {
     f.result_method = params["method"];
     f.result = params["result"];
     f.result_count = count;
+  } else if (name == "chatter") {  // value 0: "x" lines, 1: answers with a wrong id
+    f.chatter = value;
+  } else if (name == "stop_error") {  // value = code, count = how many stopJoint calls (-1 always)
+    f.stop_code = value;
+    f.stop_count = count;
   } else if (name == "garbage") {
     f.garbage = value;
   } else if (name == "huge_line") {
@@ -187,6 +276,7 @@ json Emulator::inject(const json &params, int from_fd) {
 
 // A call on the robot, named without its scope. Modes are answered by name, as ARCS does.
 json Emulator::robot_call(const std::string &call, const json &params) {
+  advance();  // whatever comes after a servoJoint sees the arm at the end of its period
   if (call == "RobotState.getJointPositions") return arm();
   if (call == "RobotState.getRobotModeType") return arcs::robot_mode_name(robot_mode);
   if (call == "RobotState.getSafetyModeType") return arcs::safety_mode_name(safety_mode);
@@ -196,8 +286,14 @@ json Emulator::robot_call(const std::string &call, const json &params) {
       throw std::invalid_argument("params must be [true|false]");
     servo_mode = params[0].get<bool>();
     last_target = arm();
+    last_servo = Clock::now();
+    if (!servo_mode) log_line("exit_servo", last_target, 0);
     return 0;
   }
+  // The reply example of AUBO's robot_config.h (rad/s^2).
+  if (call == "RobotConfig.getJointMaxAccelerations")
+    return json::array({31.104877758314785, 31.104877758314785, 31.104877758314785, 20.73625684294463,
+                        20.73625684294463, 20.73625684294463});
   if (call == "MotionControl.servoJoint") return servo_joint(params);
   if (call == "MotionControl.moveJoint") return move_joint(params);
   if (call == "MotionControl.stopJoint") return stop_joint();
@@ -208,6 +304,7 @@ json Emulator::dispatch(const std::string &method, const json &params, int from_
   const std::string scope = robot_name + ".";
   if (method.rfind(scope, 0) == 0) return robot_call(method.substr(scope.size()), params);
   if (method == "getRobotNames") return json::array({robot_name});
+  if (method.rfind("RegisterControl.", 0) == 0) return register_call(method.substr(16), params);
   if (method == "emulator.injectFault") return inject(params, from_fd);
   if (method == "emulator.status")
     return {{"robot_mode", robot_mode}, {"safety_mode", safety_mode}, {"servo_mode", servo_mode}};
@@ -260,7 +357,8 @@ void Emulator::handle(Client &c, const std::string &line) {
     }
   }
   const bool control = method.rfind("emulator.", 0) == 0;  // faults never touch the emulator's own requests
-  if (!control && f.stop_answering) return;
+  if (!control && !method.empty()) c.robot = true;
+  if (!control && (f.stop_answering || f.chatter >= 0)) return;
   std::string bytes = control ? ans.dump() + "\n" : corrupt(method, ans);
   int delay = control ? 0 : f.delay_ms;
   if (!control && f.jitter_ms > 0) delay += std::uniform_int_distribution<int>(0, f.jitter_ms)(rng);

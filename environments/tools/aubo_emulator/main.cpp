@@ -28,7 +28,7 @@ using aacher::emulator::json;
 volatile std::sig_atomic_t g_stop = 0;
 
 struct Options {
-  int port = 0, state_port = -1, state_interval_ms = 10;
+  int port = 0, state_port = -1, state_interval_ms = 10, servo_timeout_periods = 0;
   double period = 0.1;
   std::string urdf = aacher::aubo::kDefaultUrdf, log_path, robot_name = "rob1";
   bool collisions = true;
@@ -39,14 +39,16 @@ void usage() {
   std::fprintf(stderr,
                "usage: aubo_emulator [--port N] [--period S] [--urdf PATH] [--log FILE] [--collisions on|off]\n"
                "                     [--state-port N] [--state-interval-ms N] [--robot-name NAME]\n"
-               "                     [--fault NAME[=VALUE]]...\n"
+               "                     [--servo-timeout-periods N] [--fault NAME[=VALUE]]...\n"
                "Serves 127.0.0.1:N (0: a free port); prints 'listening on 127.0.0.1:PORT' first.\n"
                "--state-port: also stream the state (one JSON line per sample, every N ms, default 10) on that\n"
                "port (0: a free one), printed second as 'state stream on 127.0.0.1:PORT'.\n"
                "One servoJoint advances the simulated arm by S seconds (default 0.1, the bridge's control_period).\n"
+               "--servo-timeout-periods N: servo mode without a servoJoint for N periods stops the arm and leaves\n"
+               "servo mode (0, the default: never).\n"
                "Faults: drop_connection delay_ms=N jitter_ms=N stop_answering protective_stop estop fault_mode\n"
                "        servo_error=CODE freeze_arm garbage huge_line wrong_id wrong_type stall_stream=MS (0: until\n"
-               "        clear) clear; over JSON-RPC also result (method, result, count)\n");
+               "        clear) chatter=0|1 stop_error=CODE clear; over JSON-RPC also result (method, result, count)\n");
 }
 
 // Fills o from the command line; returns -1 to go on, else the exit status.
@@ -54,7 +56,8 @@ int parse_options(int argc, char **argv, Options &o) {
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a != "--port" && a != "--period" && a != "--state-port" && a != "--state-interval-ms" && a != "--urdf" &&
-        a != "--log" && a != "--collisions" && a != "--robot-name" && a != "--fault") {
+        a != "--log" && a != "--collisions" && a != "--robot-name" && a != "--servo-timeout-periods" &&
+        a != "--fault") {
       usage();
       return 2;
     }
@@ -68,6 +71,7 @@ int parse_options(int argc, char **argv, Options &o) {
       if (a == "--period") o.period = std::stod(v);
       if (a == "--state-port") o.state_port = std::stoi(v);
       if (a == "--state-interval-ms") o.state_interval_ms = std::stoi(v);
+      if (a == "--servo-timeout-periods") o.servo_timeout_periods = std::stoi(v);
       if (a == "--urdf") o.urdf = v;
       if (a == "--log") o.log_path = v;
       if (a == "--robot-name" && v.empty()) throw std::invalid_argument(v);
@@ -82,8 +86,11 @@ int parse_options(int argc, char **argv, Options &o) {
     }
   }
   const bool bad = o.port < 0 || o.port > 65535 || o.state_port < -1 || o.state_port > 65535 ||
-                   !(o.period >= 0.001 && o.period <= 1) || o.state_interval_ms < 1 || o.state_interval_ms > 10000;
-  if (bad) std::fprintf(stderr, "aubo_emulator: --port, --state-port, --period or --state-interval-ms out of range\n");
+                   !(o.period >= 0.001 && o.period <= 1) || o.state_interval_ms < 1 || o.state_interval_ms > 10000 ||
+                   o.servo_timeout_periods < 0 || o.servo_timeout_periods > 100000;
+  if (bad)
+    std::fprintf(stderr, "aubo_emulator: --port, --state-port, --period, --state-interval-ms or "
+                         "--servo-timeout-periods out of range\n");
   return bad ? 2 : -1;
 }
 
@@ -101,6 +108,7 @@ int build(const Options &o, Emulator &emu) {
     return 1;
   }
   emu.collisions = o.collisions;
+  emu.servo_timeout_periods = o.servo_timeout_periods;
   emu.robot_name = o.robot_name;
   emu.stream_interval = std::chrono::milliseconds(o.state_interval_ms);
   if (!o.log_path.empty() && !(emu.log = std::fopen(o.log_path.c_str(), "w"))) {
@@ -164,14 +172,18 @@ int release_due(Emulator &emu) {
   return timeout;
 }
 
+// Sends what c's output holds, as far as the socket takes it; false when the socket failed.
+bool flush(Client &c) {
+  if (c.out.empty()) return true;
+  const ssize_t n = ::send(c.fd, c.out.data(), c.out.size(), MSG_NOSIGNAL | MSG_DONTWAIT);
+  if (n > 0) c.out.erase(0, static_cast<size_t>(n));
+  return n >= 0 || errno == EAGAIN;
+}
+
 // Sends and receives for one client after poll; false when it is gone (or hostile: a line over the cap).
 bool serve(Emulator &emu, Client &c, short revents) {
   if (revents & (POLLERR | POLLNVAL)) return false;
-  if ((revents & POLLOUT) && !c.out.empty()) {
-    const ssize_t n = ::send(c.fd, c.out.data(), c.out.size(), MSG_NOSIGNAL);
-    if (n > 0) c.out.erase(0, static_cast<size_t>(n));
-    else if (n < 0 && errno != EAGAIN) return false;
-  }
+  if ((revents & POLLOUT) && !flush(c)) return false;
   if (!(revents & (POLLIN | POLLHUP))) return true;
   char buf[65536];
   const ssize_t n = ::recv(c.fd, buf, sizeof buf, 0);
@@ -190,9 +202,13 @@ void drop(Emulator &emu, size_t i) {
   emu.clients.erase(emu.clients.begin() + static_cast<long>(i));
 }
 
-// One pass: due answers out, the state stream's sample, new clients in, requests read, dropped clients closed.
+// One pass: due answers out, the state stream's sample, the timers, new clients in, requests read, answers sent,
+// dropped clients closed. The period of an accepted servoJoint is simulated when a robot call needs it or, at the
+// latest, once the clients have been quiet for a millisecond (so a request right after it is not held up).
 void run_once(Emulator &emu, int lfd, int sfd) {
-  int timeout = release_due(emu);
+  int timeout = emu.check_timers(release_due(emu));
+  if (emu.advance_pending) timeout = std::min(timeout, 1);
+  for (auto &c : emu.clients) emu.chatter(*c);
   if (sfd >= 0) {  // the state stream: wake up for the next sample, take a new reader
     emu.stream_tick();
     timeout = std::min(timeout, ms_until(emu.next_sample));
@@ -203,7 +219,9 @@ void run_once(Emulator &emu, int lfd, int sfd) {
   std::vector<pollfd> fds{{lfd, POLLIN, 0}};
   for (auto &c : emu.clients) fds.push_back({c->fd, static_cast<short>(POLLIN | (c->out.empty() ? 0 : POLLOUT)), 0});
   if (sfd >= 0) fds.push_back({sfd, POLLIN, 0});  // last: wakes the loop for a new stream reader
-  if (::poll(fds.data(), fds.size(), timeout) < 0) return;  // EINTR: g_stop is checked
+  const int ready = ::poll(fds.data(), fds.size(), timeout);
+  if (ready < 0) return;  // EINTR: g_stop is checked
+  if (ready == 0) emu.advance();
   if (sfd >= 0) fds.pop_back();  // accepted at the top of the next pass
   if (fds[0].revents & POLLIN) {
     if (const int cfd = accept_one(lfd); cfd >= 0) {
@@ -213,6 +231,9 @@ void run_once(Emulator &emu, int lfd, int sfd) {
   }
   for (size_t i = fds.size() - 1; i >= 1; --i)
     if (!serve(emu, *emu.clients[i - 1], fds[i].revents)) drop(emu, i - 1);
+  release_due(emu);  // the answers just scheduled go out now
+  for (size_t i = emu.clients.size(); i-- > 0;)
+    if (!flush(*emu.clients[i])) drop(emu, i);
   if (emu.drop_others_of != -2) {
     for (size_t i = emu.clients.size(); i-- > 0;)
       if (emu.clients[i]->fd != emu.drop_others_of) drop(emu, i);
