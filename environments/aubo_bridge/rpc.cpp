@@ -44,6 +44,11 @@ void RpcClient::fail(const std::string &what) {
   throw RpcError(peer_ + ": " + what);
 }
 
+void RpcClient::fail_timeout(const std::string &what) {
+  broken_ = true;
+  throw RpcTimeout(peer_ + ": " + what);
+}
+
 namespace {
 
 // A connected TCP socket (non-blocking, TCP_NODELAY) to host:port within timeout_s, or RpcError.
@@ -125,7 +130,8 @@ void RpcClient::send_request(const std::string &method, const nlohmann::json &pa
   const std::string out = req.dump() + "\n";
   for (size_t sent = 0; sent < out.size();) {
     pollfd p{fd_, POLLOUT, 0};
-    if (::poll(&p, 1, ms_left(deadline)) <= 0) fail(method + ": could not send within " + std::to_string(timeout_s) + " s");
+    if (Clock::now() >= deadline || ::poll(&p, 1, ms_left(deadline)) <= 0)
+      fail_timeout(method + ": could not send within " + std::to_string(timeout_s) + " s");
     const ssize_t n = ::send(fd_, out.data() + sent, out.size() - sent, MSG_NOSIGNAL);
     if (n < 0 && (errno == EAGAIN || errno == EINTR)) continue;
     if (n <= 0) fail(method + ": send failed: " + std::strerror(errno));
@@ -133,8 +139,9 @@ void RpcClient::send_request(const std::string &method, const nlohmann::json &pa
   }
 }
 
-// The next complete line before the deadline (false: none came). skip_long: an over-long line is dropped instead
-// of failing the link.
+// The next complete line before the deadline (false: none came; a line already received is still returned after
+// it). The deadline holds however many bytes arrive. skip_long: an over-long line is dropped instead of failing
+// the link.
 bool RpcClient::next_line(const std::string &method, std::string &line, Clock::time_point deadline, bool skip_long) {
   const std::string too_long = method + ": answer line longer than " + std::to_string(kMaxLine) + " bytes";
   for (;;) {
@@ -152,6 +159,7 @@ bool RpcClient::next_line(const std::string &method, std::string &line, Clock::t
       buf_.clear();  // the rest of this line is dropped as it arrives
       skipping_long_ = true;
     }
+    if (Clock::now() >= deadline) return false;
     const Read r = receive(fd_, buf_, deadline);
     if (r == Read::kTimeout) return false;
     if (r == Read::kClosed) fail(method + ": connection closed by the controller");
@@ -177,7 +185,8 @@ nlohmann::json RpcClient::call(const std::string &method, const nlohmann::json &
   const int64_t id = next_id_++;
   send_request(method, params, id, timeout_s);
   std::string line;
-  if (!next_line(method, line, deadline, false)) fail(method + ": no answer within " + std::to_string(timeout_s) + " s");
+  if (!next_line(method, line, deadline, false))
+    fail_timeout(method + ": no answer within " + std::to_string(timeout_s) + " s");
   const nlohmann::json ans = nlohmann::json::parse(line, nullptr, false);
   if (ans.is_discarded() || !ans.is_object()) fail(method + ": the answer is not a JSON object");
   const auto idit = ans.find("id");
@@ -192,8 +201,9 @@ nlohmann::json RpcClient::call_skipping(const std::string &method, const nlohman
   const auto deadline = after(timeout_s);
   const int64_t id = next_id_++;
   send_request(method, params, id, timeout_s);
-  for (std::string line;;) {
-    if (!next_line(method, line, deadline, true)) fail(method + ": no answer within " + std::to_string(timeout_s) + " s");
+  for (std::string line;;) {  // the clock ends it, not the lines: a peer can send other ones without end
+    if (Clock::now() >= deadline || !next_line(method, line, deadline, true))
+      fail_timeout(method + ": no answer within " + std::to_string(timeout_s) + " s");
     const nlohmann::json ans = nlohmann::json::parse(line, nullptr, false);
     if (ans.is_discarded() || !ans.is_object()) continue;
     const auto idit = ans.find("id");
@@ -229,7 +239,7 @@ int StateStream::pump(double wait_s) {
   if (fd_ < 0) throw RpcError(peer_ + ": not connected");
   const auto deadline = after(wait_s);
   int got = 0;
-  for (;;) {
+  for (bool first = true;; first = false) {
     // Every complete line is one sample: a JSON object with "q", 6 numbers.
     for (size_t nl; (nl = buf_.find('\n')) != std::string::npos;) {
       const nlohmann::json s = nlohmann::json::parse(buf_.substr(0, nl), nullptr, false);
@@ -242,6 +252,7 @@ int StateStream::pump(double wait_s) {
       ++got;
     }
     if (buf_.size() > kMaxLine) fail("a line longer than " + std::to_string(kMaxLine) + " bytes");
+    if (!first && Clock::now() >= deadline) return got;  // one read at least: what is there now
     const Read r = receive(fd_, buf_, deadline);
     if (r == Read::kTimeout) return got;
     if (r == Read::kClosed) fail("closed by the controller");

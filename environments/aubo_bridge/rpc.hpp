@@ -28,6 +28,12 @@ class RemoteError : public RpcError {
   using RpcError::RpcError;
 };
 
+// The deadline passed before the answer came (or before the request was sent).
+class RpcTimeout : public RpcError {
+ public:
+  using RpcError::RpcError;
+};
+
 class RpcClient {
  public:
   RpcClient() = default;
@@ -43,10 +49,10 @@ class RpcClient {
   // The link failed (timeout, lost socket, malformed answer): later bytes no longer match requests in order.
   bool broken() const { return broken_; }
   void close();
-  // Sends one request and waits at most timeout_s for its answer; returns "result". A timeout, a lost socket or a
-  // malformed answer (not JSON, too long, wrong id, no result) marks the link broken and throws RpcError (the
-  // socket stays open, so a stop can still be sent on it); a JSON-RPC error object throws RemoteError. A broken
-  // link refuses further calls.
+  // Sends one request and waits at most timeout_s for its answer, by the clock: bytes that keep arriving do not
+  // extend it; returns "result". A timeout (RpcTimeout), a lost socket or a malformed answer (not JSON, too long,
+  // wrong id, no result) marks the link broken and throws RpcError (the socket stays open, so a stop can still be
+  // sent on it); a JSON-RPC error object throws RemoteError. A broken link refuses further calls.
   nlohmann::json call(const std::string &method, const nlohmann::json &params, double timeout_s);
   // The same on a link that may be broken: the answer is the line that carries this request's id; other lines
   // (late answers, garbage, over-long lines) are skipped. For the stop after a fault.
@@ -54,6 +60,7 @@ class RpcClient {
 
  private:
   [[noreturn]] void fail(const std::string &what);
+  [[noreturn]] void fail_timeout(const std::string &what);
   void send_request(const std::string &method, const nlohmann::json &params, int64_t id, double timeout_s);
   bool next_line(const std::string &method, std::string &line, std::chrono::steady_clock::time_point deadline,
                  bool skip_long);
@@ -81,7 +88,8 @@ class StateStream {
   void attach(int fd, const std::string &peer);
   bool connected() const { return fd_ >= 0; }
   void close();
-  // Reads every sample that arrives within wait_s (0: only what is there now); returns how many.
+  // Reads every sample that arrives within wait_s (0: only what is there now), by the clock: a stream that keeps
+  // sending does not extend it; returns how many.
   int pump(double wait_s);
   // Seconds since the last sample arrived (infinity before the first).
   double age_s() const;

@@ -20,6 +20,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <future>
 #include <map>
 #include <sstream>
 #include <string>
@@ -698,6 +699,103 @@ TEST(Bridge, TheRtdePortIsRefusedForTheStateStream) {
   Env e("AuboReach", 1, {{{"state_port", 0}}, {}, {}, {}});
   EXPECT_FALSE(e.env);
   EXPECT_NE(e.error.find("'state_port' 0"), std::string::npos) << e.error;
+}
+
+
+// ---- Deadlines against a talking peer, replies that are cut or refused ----------------------------------------
+
+// Runs f in a thread; when it has not returned within `within` s, runs unblock (which must make f return) and
+// says so. For the tests of deadlines, so that a hang fails the test instead of stalling it.
+template <class F, class G>
+bool returns_within(double within, F f, G unblock) {
+  auto done = std::async(std::launch::async, f);
+  if (done.wait_for(std::chrono::duration<double>(within)) == std::future_status::ready) return true;
+  unblock();
+  done.wait();
+  return false;
+}
+
+// A controller that keeps talking (a line "x" over and over, or valid answers with another id) cannot hold a
+// deadline open: stop(0.2) returns within 0.3 s, and a step within its deadlines.
+TEST(Bridge, DeadlinesHoldAgainstAControllerThatKeepsTalking) {
+  for (int chatter : {0, 1}) {
+    {
+      Emulator emu;
+      aacher::bridge::Controller ctl;
+      ctl.connect("127.0.0.1", emu.port, 2, 0.2);
+      emu.inject("chatter", chatter);
+      std::string why;
+      double took = -1;
+      const bool returned = returns_within(
+          3.0,
+          [&] {
+            const auto t0 = Clock::now();
+            why = ctl.stop(0.2);
+            took = seconds_since(t0);
+          },
+          [&] { emu.inject("clear"); });
+      ASSERT_TRUE(returned) << "stop(0.2) still waiting after 3 s (chatter " << chatter << ")";
+      EXPECT_LT(took, 0.2 + slack(0.1)) << "chatter " << chatter;
+      EXPECT_FALSE(why.empty());  // never confirmed
+    }
+    Emulator emu;
+    Env e("AuboReach", emu.port, {{}, {{"stop_timeout_s", 0.2}}, {}, {}});
+    ASSERT_TRUE(e.env) << e.error;
+    ASSERT_EQ(e.reset(), AACHER_OK) << e.error;
+    emu.inject("chatter", chatter);
+    double took = -1;
+    aacher_status s = AACHER_OK;
+    const bool returned = returns_within(
+        3.0,
+        [&] {
+          const auto t0 = Clock::now();
+          s = e.step({0.5f, 0, 0, 0});
+          took = seconds_since(t0);
+        },
+        [&] { emu.inject("clear"); });
+    ASSERT_TRUE(returned) << "the step still waiting after 3 s (chatter " << chatter << ")";
+    EXPECT_EQ(s, AACHER_OK) << e.error;
+    EXPECT_TRUE(e.r.truncated);
+    EXPECT_NE(e.info.find("\"reason\""), std::string::npos) << e.info;
+    EXPECT_LT(took, 0.2 + 0.1 + slack(0.1)) << "chatter " << chatter << ": " << e.info;
+  }
+}
+
+// A reason cut inside a UTF-8 character (a reply quoted to 80 bytes) is still written as valid JSON in the info:
+// the step ends truncated with it and the arm is stopped, instead of the step failing.
+TEST(Bridge, AReasonWithAMultiByteCharacterAtTheCutIsValidJson) {
+  Emulator emu;
+  Env e("AuboReach", emu.port);
+  ASSERT_TRUE(e.env) << e.error;
+  ASSERT_EQ(e.reset(), AACHER_OK) << e.error;
+  // Quoted, the reply's 80th byte is the first of the two of "é".
+  emu.inject_result("rob1.RobotState.getJointPositions", std::string(78, 'a') + "\xc3\xa9 and more", 1);
+  ASSERT_EQ(e.step({0.5f, 0, 0, 0}), AACHER_OK) << e.error;
+  EXPECT_TRUE(e.r.truncated);
+  const nlohmann::json info = nlohmann::json::parse(e.info, nullptr, false);
+  ASSERT_TRUE(info.is_object()) << e.info;
+  EXPECT_NE(info["reason"].get<std::string>().find("getJointPositions: expected 6 numbers"), std::string::npos);
+  EXPECT_EQ(emu.stops(), 1u);
+}
+
+// A stop the controller refuses (stopJoint answers non-zero) is not taken as done: it is retried within
+// stop_timeout_s until one is accepted.
+TEST(Bridge, ARefusedStopIsRetried) {
+  Emulator emu;
+  Env e("AuboReach", emu.port);
+  ASSERT_TRUE(e.env) << e.error;
+  ASSERT_EQ(e.reset(), AACHER_OK) << e.error;
+  emu.inject("stop_error", 1, 2);
+  emu.inject("servo_error", -5, 1);
+  const auto t0 = Clock::now();
+  ASSERT_EQ(e.step({0.5f, 0, 0, 0}), AACHER_OK) << e.error;
+  EXPECT_LT(seconds_since(t0), 0.5 + 0.1 + slack(0.1));
+  EXPECT_TRUE(e.r.truncated);
+  EXPECT_NE(e.info.find("position or speed over limit"), std::string::npos) << e.info;
+  std::vector<int> codes;
+  for (const auto &t : emu.targets())
+    if (t.kind == "stop") codes.push_back(t.code);
+  EXPECT_EQ(codes, (std::vector<int>{1, 1, 0}));
 }
 
 }  // namespace

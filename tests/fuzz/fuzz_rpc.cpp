@@ -1,8 +1,9 @@
 // libFuzzer target: the bridge's reading of a controller's replies (environments/aubo_bridge/rpc.cpp and
 // controller.cpp). The input is everything the controller sends: the harness writes it into one end of a
 // socketpair and closes that end for writing, and the bridge's Controller, attached to the other end, makes its
-// calls in a fixed order (getRobotNames, the two modes, the joints, setServoMode, moveJoint, servoJoint), then a
-// stop over the same link, however it fared. The same bytes are then read as the state stream. Every failure
+// calls in a fixed order (getRobotNames, the two modes, the joints, setServoMode, moveJoint, then within a step's
+// time budget servoJoint, the acceleration limits, setWatchDog and its variable), then a stop over the same link,
+// however it fared (a refused one is sent again). The same bytes are then read as the state stream. Every failure
 // must be an RpcError; anything else escaping is a finding.
 #include <sys/socket.h>
 #include <unistd.h>
@@ -53,10 +54,16 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
       const ArmJoints q = ctl.joints();
       ctl.set_servo_mode(true);
       (void)ctl.move_joint(q, 1.0, 1.0);
+      ctl.set_budget(0.05, "the fuzzer's budget");
       (void)ctl.servo_joint(q, 0.1, 0.05);
+      (void)ctl.max_accelerations();
+      ctl.set_watchdog("alive", 0.5, 2);
+      ctl.feed_watchdog("alive", 1);
     } catch (const RpcError &) {
     }
-    (void)ctl.stop(0.05);  // never throws: the answer found by its id among whatever is left
+    ctl.clear_budget();
+    // Never throws: the answer found by its id among whatever is left.
+    (void)ctl.stop(0.05, [](const std::string &) {});
   }
   const Loaded link = loaded_socket(data, size);
   StateStream stream;
