@@ -77,12 +77,13 @@ class ArmCollisions {
  public:
   // Throws robots::LoadError or std::runtime_error naming the file and what is missing.
   ArmCollisions(const std::string &urdf, const std::vector<int> &moving);
+  // The same on a loaded robot model (its joints and links by name; throws std::runtime_error).
+  ArmCollisions(robots::RobotModel model, const std::vector<int> &moving);
   // "" when q is free, else what touches ("foreArm_Link with floor").
   std::string at(const ArmJoints &q) const;
   const CapsuleModel &capsules() const { return capsules_; }
 
  private:
-  ArmCollisions(robots::RobotModel model, const std::vector<int> &moving);
   robots::RobotModel model_;
   std::array<int, kArmJoints> movable_index_{};  // arm joint k -> its index in model_.movable_joints()
   CapsuleModel capsules_;

@@ -33,8 +33,6 @@ namespace P = aacher::sdk;
 
 constexpr int kDriven = aacher::aubo_reach::kGoalDim;  // joints the task drives
 constexpr int kArm = aacher::aubo::kArmJoints;         // joints of the arm
-// AUBO-i5 joint velocity limits, rad/s (URDF), by arm joint.
-constexpr ArmJoints kVelocityLimit = {2.5964, 2.5964, 2.5964, 3.1105, 3.1105, 3.1105};
 
 // One arm, one driver: the controllers ("host:port") that an instance of this process is running an episode
 // on. The host steps several env instances at once when train.episodes_per_cycle > 1; two of them servoing one
@@ -83,6 +81,7 @@ struct Config {
   aacher::sdk::DistanceReward reward{kDriven, true, 0.1};
   Joints lo{}, hi{}, home{}, goal{};
   std::array<int, kDriven> driven{};
+  ArmJoints velocity_limit{};  // rad/s, by arm joint, from the robot description
 };
 
 int resolve_port(int64_t port) {
@@ -101,6 +100,30 @@ std::vector<double> four(const P::Settings &s, const char *key) {
   if (v.size() != kDriven)
     throw std::invalid_argument(std::string("setting '") + key + "' needs 4 values, got " + std::to_string(v.size()));
   return v;
+}
+
+// The robot description's joint of arm joint k (its name in aubo::kArmJointNames), with position and velocity
+// limits, else std::invalid_argument naming the file.
+const aacher::robots::Joint &urdf_joint(const aacher::robots::RobotModel &model, int k) {
+  const int i = model.joint_index(aacher::aubo::kArmJointNames[k]);
+  if (i < 0) throw std::invalid_argument(model.source_file + ": no joint '" + aacher::aubo::kArmJointNames[k] + "'");
+  const aacher::robots::Joint &joint = model.joints[i];
+  if (!joint.has_limits || !(joint.velocity > 0))
+    throw std::invalid_argument(model.source_file + ": joint '" + joint.name + "' has no position or velocity limit");
+  return joint;
+}
+
+// lower/upper inside the robot description's limits of each driven joint; the velocity limits from it too.
+void check_against_urdf(const aacher::robots::RobotModel &model, Config &c) {
+  for (int k = 0; k < kArm; ++k) c.velocity_limit[k] = urdf_joint(model, k).velocity;
+  for (int j = 0; j < kDriven; ++j) {
+    const aacher::robots::Joint &joint = urdf_joint(model, c.driven[j]);
+    for (const auto &[key, v] : {std::pair<const char *, double>{"lower", c.lo[j]}, {"upper", c.hi[j]}})
+      if (v < joint.lower || v > joint.upper)
+        throw std::invalid_argument(std::string("setting '") + key + "': " + fmt(v) + " for joint " +
+                                    std::to_string(j) + " (" + joint.name + ") is outside its URDF limits [" +
+                                    fmt(joint.lower) + ", " + fmt(joint.upper) + "] (" + model.source_file + ")");
+  }
 }
 
 void read_joint_lists(const P::Settings &s, bool fixed_goal, Config &c) {
@@ -124,11 +147,26 @@ void read_joint_lists(const P::Settings &s, bool fixed_goal, Config &c) {
   }
   if (fixed_goal) {
     const auto g = four(s, "goal");
-    for (int j = 0; j < kDriven; ++j) c.goal[j] = g[j];
+    for (int j = 0; j < kDriven; ++j) {
+      c.goal[j] = g[j];
+      if (c.goal[j] < c.lo[j] || c.goal[j] > c.hi[j])
+        throw std::invalid_argument("setting 'goal': " + fmt(c.goal[j]) + " is outside [lower, upper] of joint " +
+                                    std::to_string(j) + ": a goal the set-points cannot reach");
+    }
   }
 }
 
-Config read_config(const P::Settings &s, bool fixed_goal) {
+// The robot description the limits (and the collision model) come from.
+aacher::robots::RobotModel load_model(const P::Settings &s) {
+  const std::string urdf = s.get_string("urdf");
+  try {
+    return aacher::robots::load_urdf(urdf);
+  } catch (const std::exception &e) {
+    throw P::Error(AACHER_IO_ERROR, "setting 'urdf' = '" + urdf + "': " + e.what());
+  }
+}
+
+Config read_config(const P::Settings &s, bool fixed_goal, const aacher::robots::RobotModel &model) {
   Config c;
   c.host = s.get_string("host");
   c.port = resolve_port(s.get_int("port"));
@@ -153,16 +191,17 @@ Config read_config(const P::Settings &s, bool fixed_goal) {
   c.reward = aacher::aubo_reach::make_reward(s);
   c.start = s.get_string("start");
   read_joint_lists(s, fixed_goal, c);
+  check_against_urdf(model, c);
   return c;
 }
 
-std::unique_ptr<aacher::aubo::ArmCollisions> collision_model(const Config &c) {
+std::unique_ptr<aacher::aubo::ArmCollisions> collision_model(const Config &c, const aacher::robots::RobotModel &model) {
   if (!c.collisions) {
     P::log(AACHER_LOG_WARN, "aubo_bridge", "collisions: false: goals, starts and set-points are not collision checked");
     return nullptr;
   }
   try {
-    return std::make_unique<aacher::aubo::ArmCollisions>(c.urdf, std::vector<int>(c.driven.begin(), c.driven.end()));
+    return std::make_unique<aacher::aubo::ArmCollisions>(model, std::vector<int>(c.driven.begin(), c.driven.end()));
   } catch (const std::exception &e) {
     throw P::Error(AACHER_IO_ERROR, "setting 'urdf' = '" + c.urdf + "': " + e.what());
   }
@@ -171,8 +210,8 @@ std::unique_ptr<aacher::aubo::ArmCollisions> collision_model(const Config &c) {
 class BridgeReach : public P::GoalEnv {
  public:
   BridgeReach(const P::Settings &s, bool fixed_goal)
-      : fixed_goal_(fixed_goal), c_(read_config(s, fixed_goal)), spaces_(c_.max_u, c_.max_steps),
-        collisions_(collision_model(c_)), goal_(c_.goal) {}
+      : fixed_goal_(fixed_goal), model_(load_model(s)), c_(read_config(s, fixed_goal, model_)),
+        spaces_(c_.max_u, c_.max_steps), collisions_(collision_model(c_, model_)), goal_(c_.goal) {}
 
   ~BridgeReach() override {
     if (may_move_) stop_arm();
@@ -369,7 +408,7 @@ class BridgeReach : public P::GoalEnv {
     may_move_ = true;
     ctl_.set_servo_mode(false);
     const ArmJoints goal = with_driven(arm_, start);
-    const double speed = 0.5 * c_.speed_fraction * kVelocityLimit[0];
+    const double speed = 0.5 * c_.speed_fraction * c_.velocity_limit[0];
     if (const int64_t rc = ctl_.move_joint(goal, 1.0, speed); rc != 0)
       throw RpcError("moveJoint to the start returned " + std::to_string(rc) + " (" + arcs::motion_code_name(rc) + ")");
     const auto deadline = Clock::now() + std::chrono::duration<double>(c_.move_timeout);
@@ -401,7 +440,7 @@ class BridgeReach : public P::GoalEnv {
   void move_one_step(const float *action) {
     const ArmJoints next = next_target(action);
     for (int k = 0; k < kArm; ++k) {  // the set-point moves linearly over one period: its speed must be allowed
-      const double v = std::fabs(next[k] - target_[k]) / c_.period, vmax = kVelocityLimit[k] * c_.speed_fraction;
+      const double v = std::fabs(next[k] - target_[k]) / c_.period, vmax = c_.velocity_limit[k] * c_.speed_fraction;
       if (v > vmax)
         throw Fault{"velocity limit: joint " + std::to_string(k + 1) + " would need " + fmt(v) + " rad/s > " +
                     fmt(vmax) + " (speed_fraction " + fmt(c_.speed_fraction) + "); target refused"};
@@ -470,6 +509,7 @@ class BridgeReach : public P::GoalEnv {
   void write(float *const *obs) const { aacher::aubo_reach::write_observation(driven_of(arm_), goal_, obs); }
 
   bool fixed_goal_;
+  const aacher::robots::RobotModel model_;  // the robot description: limits, kinematics of the collision model
   const Config c_;
   aacher::aubo_reach::Spaces spaces_;
   std::unique_ptr<aacher::aubo::ArmCollisions> collisions_;  // null: collisions off
@@ -505,12 +545,15 @@ const double kHome[kDriven] = {0, 0, 0, 0};
       P::param_int("state_port", -1, -1, 65535, "the emulator's state stream port for the watchdog; -1: none"),     \
       P::param_float("watchdog_s", 0.1, 0.005, 10.0, "with a state stream: no motion when its last sample is older"), \
       P::param_bool("collisions", true, "refuse goals, starts and set-points the capsule model finds in collision"), \
-      P::param_string("urdf", aacher::aubo::kDefaultUrdf, nullptr, 0, "AUBO-i5 URDF for the collision model"),               \
-      P::param_list("lower", kLower, kDriven, -3.05, 3.05, "lower joint limits of the driven joints, rad"),         \
-      P::param_list("upper", kUpper, kDriven, -3.05, 3.05, "upper joint limits of the driven joints, rad"),         \
+      P::param_string("urdf", aacher::aubo::kDefaultUrdf, nullptr, 0,                                               \
+                      "AUBO-i5 URDF: the joint limits and the collision model"),                                    \
+      P::param_list("lower", kLower, kDriven, -3.1416, 3.1416,                                                      \
+                    "lower limits of the driven joints, rad (inside the URDF's)"),                                  \
+      P::param_list("upper", kUpper, kDriven, -3.1416, 3.1416,                                                      \
+                    "upper limits of the driven joints, rad (inside the URDF's)"),                                  \
       P::param_list("driven_joints", kDrivenJoints, kDriven, 0, 5, "arm joint index (0..5) of each task joint"),   \
       P::param_string("start", "home", kStarts, 3, "episode start: home, random in the limits, or current"),       \
-      P::param_list("home", kHome, kDriven, -3.05, 3.05, "start of the driven joints when start = home, rad"),      \
+      P::param_list("home", kHome, kDriven, -3.1416, 3.1416, "start of the driven joints when start = home, rad"),  \
       P::param_bool("dry_run", false, "talk to the controller (read state) but send no motion"),                    \
       AUBO_REACH_TASK_PARAMS,                                                                                       \
       P::param_int("max_steps", 50, 1, 100000, "steps per episode (truncated there)")
@@ -518,7 +561,8 @@ const double kHome[kDriven] = {0, 0, 0, 0};
 const aacher_param kReachParams[] = {BRIDGE_COMMON_PARAMS};
 const aacher_param kFixedParams[] = {
     BRIDGE_COMMON_PARAMS,
-    P::param_list("goal", aacher::aubo_reach::kFixedGoal, kDriven, -3.05, 3.05, "the fixed goal, rad (4 joints)"),
+    P::param_list("goal", aacher::aubo_reach::kFixedGoal, kDriven, -3.1416, 3.1416,
+                  "the fixed goal, rad (4 joints, in [lower, upper])"),
 };
 
 const char *const kDocs[2] = {

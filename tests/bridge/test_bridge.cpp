@@ -798,4 +798,26 @@ TEST(Bridge, ARefusedStopIsRetried) {
   EXPECT_EQ(codes, (std::vector<int>{1, 1, 0}));
 }
 
+// Joint limits come from the robot description (robots/aubo_i5/aubo_i5.urdf: +-3.04 rad), and a fixed goal must
+// lie inside [lower, upper]: a setting outside is refused when the env is made, naming it, the value and the limit.
+TEST(Bridge, JointLimitsComeFromTheRobotDescription) {
+  Env upper("AuboReach", 1, {{}, {}, {}, {{"upper", {3.05, 1.7, 1.7, 1.7}}}});
+  EXPECT_FALSE(upper.env);
+  EXPECT_NE(
+      upper.error.find("setting 'upper': 3.05 for joint 0 (shoulder_joint) is outside its URDF limits [-3.04, 3.04]"),
+      std::string::npos)
+      << upper.error;
+  Env lower("AuboReachFixed", 1, {{}, {}, {}, {{"lower", {-1.7, -1.7, -3.045, -1.7}}}});
+  EXPECT_FALSE(lower.env);
+  EXPECT_NE(lower.error.find("setting 'lower': -3.045 for joint 2 (foreArm_joint)"), std::string::npos) << lower.error;
+  Env held("AuboReach", 1, {{}, {}, {}, {{"driven_joints", {0, 1, 2, 4}}, {"upper", {1.7, 1.7, 1.7, 3.05}}}});
+  EXPECT_FALSE(held.env);
+  EXPECT_NE(held.error.find("for joint 3 (wrist2_joint)"), std::string::npos) << held.error;
+  Env goal("AuboReachFixed", 1, {{}, {}, {}, {{"goal", {0, 0, 2.0, 0}}}});
+  EXPECT_FALSE(goal.env);
+  EXPECT_NE(goal.error.find("setting 'goal': 2 is outside [lower, upper] of joint 2"), std::string::npos) << goal.error;
+  Env ok("AuboReach", 1, {{}, {}, {}, {{"lower", {-3.04, -3.04, -3.04, -3.04}}, {"upper", {3.04, 3.04, 3.04, 3.04}}}});
+  EXPECT_TRUE(ok.env) << ok.error;
+}
+
 }  // namespace
