@@ -1,12 +1,20 @@
 // Env plugin `aubo_bridge`: AuboReach and AuboReachFixed (the ids of simbody_aubo) on an AUBO controller over its
 // JSON-RPC interface (README.md). Every goal, start and set-point is checked before anything is sent.
 #include <aacher/plugin.hpp>
+#include <arpa/inet.h>
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <array>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <set>
@@ -34,9 +42,105 @@ namespace P = aacher::sdk;
 constexpr int kDriven = aacher::aubo_reach::kGoalDim;  // joints the task drives
 constexpr int kArm = aacher::aubo::kArmJoints;         // joints of the arm
 
-// One arm, one driver: the controllers ("host:port") that an instance of this process is running an episode
-// on. The host steps several env instances at once when train.episodes_per_cycle > 1; two of them servoing one
-// arm would interleave their set-points, so the second reset is refused instead.
+// One arm, one driver across processes (mpirun, sweep --jobs N and Slurm arrays over a bridge config start
+// several): an exclusive flock on the lock file aacher-aubo-HOST-PORT.lock in $XDG_RUNTIME_DIR (when that is an
+// absolute path of a folder) or /tmp, opened without following links, mode 0600, holding the holder's pid. Taken
+// at the first reset of an instance in this process, held until the last such instance is destroyed (between
+// episodes too), so a second process is refused at its first reset. The kernel drops it when the holder dies,
+// however it dies; the holder that releases it removes the file.
+class ProcessClaims {
+ public:
+  static void acquire(const std::string &key, const std::string &file_name) {
+    std::lock_guard<std::mutex> lock(mutex());
+    auto &held = table();
+    if (const auto it = held.find(key); it != held.end()) {
+      if (it->second.pid == ::getpid()) {
+        ++it->second.users;
+        return;
+      }
+      ::close(it->second.fd);  // inherited over fork: the parent's claim, not this process's
+      held.erase(it);
+    }
+    const std::string path = lock_dir() + "/" + file_name;
+    const auto refuse = [&](const std::string &why) {
+      return P::Error(AACHER_IO_ERROR, "reset: cannot claim the arm at " + key + ": lock file " + path + ": " + why);
+    };
+    for (int attempt = 0;; ++attempt) {
+      const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_NOFOLLOW | O_CLOEXEC, 0600);
+      if (fd < 0) throw refuse(std::strerror(errno));
+      struct stat opened {};
+      if (::fstat(fd, &opened) != 0 || !S_ISREG(opened.st_mode)) {
+        ::close(fd);
+        throw refuse("not a regular file");
+      }
+      if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+        const int e = errno;
+        char pid[32] = "";
+        const ssize_t n = ::pread(fd, pid, sizeof pid - 1, 0);
+        pid[n > 0 ? n : 0] = 0;
+        pid[std::strcspn(pid, "\n")] = 0;
+        ::close(fd);
+        if (e != EWOULDBLOCK) throw refuse(std::strerror(e));
+        throw P::Error(AACHER_IO_ERROR, "reset: the arm at " + key + " is claimed by process " +
+                                            (*pid ? std::string(pid) : std::string("(pid not yet written)")) +
+                                            " (lock file " + path + "): one process drives an arm; mpirun, "
+                                            "sweep --jobs N and Slurm arrays over a bridge config start several");
+      }
+      // The holder before may have removed the file after this open: the lock counts only on the file at the path.
+      struct stat named {};
+      if (::lstat(path.c_str(), &named) != 0 || named.st_ino != opened.st_ino || named.st_dev != opened.st_dev) {
+        ::close(fd);
+        if (attempt < 10) continue;
+        throw refuse("replaced while it was being locked");
+      }
+      const std::string pid = std::to_string(::getpid()) + "\n";
+      if (::ftruncate(fd, 0) != 0 || ::pwrite(fd, pid.data(), pid.size(), 0) != static_cast<ssize_t>(pid.size())) {
+        const int e = errno;
+        ::close(fd);
+        throw refuse(std::strerror(e));
+      }
+      held[key] = {fd, 1, ::getpid(), path};
+      return;
+    }
+  }
+
+  static void release(const std::string &key) {
+    std::lock_guard<std::mutex> lock(mutex());
+    auto &held = table();
+    const auto it = held.find(key);
+    if (it == held.end() || it->second.pid != ::getpid() || --it->second.users > 0) return;
+    ::unlink(it->second.path.c_str());  // while locked: a process waiting on this file then tries again
+    ::close(it->second.fd);
+    held.erase(it);
+  }
+
+ private:
+  struct Held {
+    int fd;
+    int users;  // instances of this process that claimed it
+    pid_t pid;  // the process that took it
+    std::string path;
+  };
+  static std::string lock_dir() {
+    const char *run = std::getenv("XDG_RUNTIME_DIR");
+    struct stat st {};
+    if (run && run[0] == '/' && ::stat(run, &st) == 0 && S_ISDIR(st.st_mode)) return run;
+    return "/tmp";
+  }
+  static std::mutex &mutex() {
+    static std::mutex m;
+    return m;
+  }
+  static std::map<std::string, Held> &table() {
+    static std::map<std::string, Held> t;
+    return t;
+  }
+};
+
+// Within one process, one episode at a time per arm: the controllers ("host:port") that an instance of this
+// process is running an episode on. The host steps several env instances at once when
+// train.episodes_per_cycle > 1; two of them servoing one arm would interleave their set-points, so the second
+// reset is refused instead.
 class ArmClaims {
  public:
   static bool claim(const std::string &key) {
@@ -72,7 +176,7 @@ std::string fmt(double v) {
 
 // The settings, checked: a bad one is an std::invalid_argument naming it.
 struct Config {
-  std::string host, key, start, urdf;  // key: "host:port", the arm's name in ArmClaims
+  std::string host, key, lock_name, start, urdf;  // key: "host:port", the arm's name in the claims
   int port = arcs::kRpcPort, state_port = -1;  // state_port -1: no state stream, no watchdog
   double request_timeout = 0.2, connect_timeout = 2, move_timeout = 30, stop_timeout = 0.5, speed_fraction = 0.8,
          period = 0.1, watchdog_s = 0.1, max_lead = 0.2, max_u = 1.7;
@@ -170,7 +274,14 @@ Config read_config(const P::Settings &s, bool fixed_goal, const aacher::robots::
   Config c;
   c.host = s.get_string("host");
   c.port = resolve_port(s.get_int("port"));
-  c.key = c.host + ":" + std::to_string(c.port);
+  // The lock file's name: the numeric address as inet_ntop writes it, so one arm has one name.
+  in_addr addr{};
+  char canonical[INET_ADDRSTRLEN] = "";
+  const bool numeric = ::inet_pton(AF_INET, c.host.c_str(), &addr) == 1 &&
+                       ::inet_ntop(AF_INET, &addr, canonical, sizeof canonical) != nullptr;
+  const std::string host = numeric ? canonical : c.host;
+  c.key = host + ":" + std::to_string(c.port);
+  c.lock_name = "aacher-aubo-" + host + "-" + std::to_string(c.port) + ".lock";
   c.state_port = static_cast<int>(s.get_int("state_port"));
   if (c.state_port == 0)
     throw std::invalid_argument("setting 'state_port' 0 (the controller's RTDE port 30010): this bridge reads the "
@@ -216,6 +327,7 @@ class BridgeReach : public P::GoalEnv {
   ~BridgeReach() override {
     if (may_move_) stop_arm();
     release_arm();
+    if (process_claimed_) ProcessClaims::release(c_.key);
   }
 
   const aacher_env_spec &spec() const override { return spaces_.spec(); }
@@ -289,7 +401,13 @@ class BridgeReach : public P::GoalEnv {
   }
 
  private:
+  // This process's claim on the arm (ProcessClaims, until the instance is destroyed), then this instance's
+  // episode among the instances of this process (ArmClaims, until the episode ends).
   void claim_arm() {
+    if (!process_claimed_) {
+      ProcessClaims::acquire(c_.key, c_.lock_name);
+      process_claimed_ = true;
+    }
     if (claimed_) return;
     if (!ArmClaims::claim(c_.key))
       throw P::Error(AACHER_IO_ERROR, "reset: the arm at " + c_.key +
@@ -514,7 +632,8 @@ class BridgeReach : public P::GoalEnv {
   aacher::aubo_reach::Spaces spaces_;
   std::unique_ptr<aacher::aubo::ArmCollisions> collisions_;  // null: collisions off
   Joints goal_{};
-  bool claimed_ = false;   // this instance holds the arm (from reset to the end of the episode)
+  bool process_claimed_ = false;  // this instance counts in this process's claim on the arm (until destroyed)
+  bool claimed_ = false;   // this instance holds the arm in this process (from reset to the episode's end)
   bool may_move_ = false;  // motion was commanded since the last confirmed stop
   ArmJoints arm_{}, target_{};  // measured joints; the last set-point sent
   aacher::aubo_reach::Rng rng_;

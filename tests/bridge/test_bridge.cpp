@@ -130,6 +130,14 @@ struct Emulator {
   size_t stops() const { return count("stop"); }
 };
 
+// The lock file of the bridge's claim on the arm at 127.0.0.1:port (its README, "One driver per arm"); a test
+// whose driver was killed removes it.
+std::string lock_file(int port) {
+  const char *run = std::getenv("XDG_RUNTIME_DIR");
+  const std::string dir = run && *run == '/' ? run : "/tmp";
+  return dir + "/aacher-aubo-127.0.0.1-" + std::to_string(port) + ".lock";
+}
+
 struct Plugin {
   void *handle = nullptr;
   const aacher_entry *entry = nullptr;
@@ -818,6 +826,43 @@ TEST(Bridge, JointLimitsComeFromTheRobotDescription) {
   EXPECT_NE(goal.error.find("setting 'goal': 2 is outside [lower, upper] of joint 2"), std::string::npos) << goal.error;
   Env ok("AuboReach", 1, {{}, {}, {}, {{"lower", {-3.04, -3.04, -3.04, -3.04}}, {"upper", {3.04, 3.04, 3.04, 3.04}}}});
   EXPECT_TRUE(ok.env) << ok.error;
+}
+
+// Two processes on one arm (mpirun, sweep --jobs, a Slurm array over a bridge config): the second is refused at
+// reset, naming the arm and the process that holds it; once that process is gone (even SIGKILLed), the arm is free.
+TEST(Bridge, ASecondProcessCannotDriveTheArm) {
+  Emulator emu;
+  int ready[2];
+  ASSERT_EQ(pipe(ready), 0);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    close(ready[0]);
+    Env e("AuboReach", emu.port, {{{"max_steps", 2}}, {}, {}, {}});
+    if (!e.env || e.reset() != AACHER_OK) _exit(2);
+    // The claim lasts as long as the env, not only the episode: a driver between episodes keeps the arm.
+    while (!e.r.truncated)
+      if (e.step({0, 0, 0, 0}) != AACHER_OK) _exit(3);
+    if (write(ready[1], "x", 1) != 1) _exit(4);
+    pause();
+    _exit(0);
+  }
+  close(ready[1]);
+  pollfd p{ready[0], POLLIN, 0};
+  char c = 0;
+  ASSERT_TRUE(poll(&p, 1, 10000) == 1 && read(ready[0], &c, 1) == 1) << "the first driver did not start";
+  close(ready[0]);
+  Env e("AuboReach", emu.port);
+  ASSERT_TRUE(e.env) << e.error;
+  EXPECT_EQ(e.reset(), AACHER_IO_ERROR);
+  const std::string arm = "127.0.0.1:" + std::to_string(emu.port);
+  EXPECT_NE(e.error.find("the arm at " + arm + " is claimed by process " + std::to_string(pid)), std::string::npos)
+      << e.error;
+  EXPECT_NE(e.error.find(lock_file(emu.port)), std::string::npos) << e.error;
+  EXPECT_EQ(emu.count("servo"), 2u);  // only the first driver's episode
+  kill(pid, SIGKILL);
+  waitpid(pid, nullptr, 0);
+  ASSERT_EQ(e.reset(), AACHER_OK) << e.error;
+  ASSERT_EQ(e.step({0, 0, 0, 0}), AACHER_OK) << e.error;
 }
 
 }  // namespace
