@@ -32,6 +32,7 @@ namespace {
 
 using aacher::aubo::ArmJoints;
 using aacher::aubo_reach::Joints;
+using aacher::bridge::BudgetError;
 using aacher::bridge::RemoteError;
 using aacher::bridge::RpcError;
 using aacher::bridge::StateStream;
@@ -41,6 +42,11 @@ namespace P = aacher::sdk;
 
 constexpr int kDriven = aacher::aubo_reach::kGoalDim;  // joints the task drives
 constexpr int kArm = aacher::aubo::kArmJoints;         // joints of the arm
+// The named variable the controller's watchdog watches (RegisterControl), and its actions.
+const char *const kWatchdogKey = "aacher_bridge_alive";
+constexpr int kWatchdogNone = 0, kWatchdogStop = 2;
+
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 // One arm, one driver across processes (mpirun, sweep --jobs N and Slurm arrays over a bridge config start
 // several): an exclusive flock on the lock file aacher-aubo-HOST-PORT.lock in $XDG_RUNTIME_DIR (when that is an
@@ -179,7 +185,8 @@ struct Config {
   std::string host, key, lock_name, start, urdf;  // key: "host:port", the arm's name in the claims
   int port = arcs::kRpcPort, state_port = -1;  // state_port -1: no state stream, no watchdog
   double request_timeout = 0.2, connect_timeout = 2, move_timeout = 30, stop_timeout = 0.5, speed_fraction = 0.8,
-         period = 0.1, watchdog_s = 0.1, max_lead = 0.2, max_u = 1.7;
+         period = 0.1, step_budget = 0.1, watchdog_s = 0.1, max_lead = 0.2, max_u = 1.7, max_acceleration = 10,
+         controller_watchdog_s = 0.5;  // 0: off
   bool dry_run = false, collisions = true;
   uint32_t max_steps = 50;
   aacher::sdk::DistanceReward reward{kDriven, true, 0.1};
@@ -293,11 +300,21 @@ Config read_config(const P::Settings &s, bool fixed_goal, const aacher::robots::
   c.stop_timeout = s.get_float("stop_timeout_s");
   c.speed_fraction = s.get_float("speed_fraction");
   c.period = s.get_float("control_period");
+  c.step_budget = s.get_float("step_budget_s") > 0 ? s.get_float("step_budget_s") : c.period;
   c.max_lead = s.get_float("max_lead_rad");
   c.dry_run = s.get_bool("dry_run");
   c.collisions = s.get_bool("collisions");
   c.urdf = s.get_string("urdf");
   c.max_u = s.get_float("max_u");
+  c.max_acceleration = s.get_float("max_acceleration");
+  c.controller_watchdog_s = s.get_float("controller_watchdog_s");
+  if (c.controller_watchdog_s != 0 && c.controller_watchdog_s < 0.1)
+    throw std::invalid_argument("setting 'controller_watchdog_s' " + fmt(c.controller_watchdog_s) +
+                                ": the controller's watchdog takes 0.1 s at least (0 turns it off)");
+  if (c.controller_watchdog_s != 0 && c.controller_watchdog_s <= c.period)
+    throw std::invalid_argument("setting 'controller_watchdog_s' " + fmt(c.controller_watchdog_s) +
+                                " must be longer than control_period " + fmt(c.period) +
+                                " (it is fed once a step), or 0 (off)");
   c.max_steps = static_cast<uint32_t>(s.get_int("max_steps"));
   c.reward = aacher::aubo_reach::make_reward(s);
   c.start = s.get_string("start");
@@ -336,8 +353,9 @@ class BridgeReach : public P::GoalEnv {
     return std::make_unique<aacher::sdk::DistanceReward>(c_.reward);
   }
 
-  // Connects (again, after a fault), checks the controller's modes, draws the goal and the start, moves there and
-  // enters servo mode. A controller that is not ready, or a goal or start in collision, makes reset fail with the
+  // Connects (again, after a fault or a link the controller dropped), checks the controller's modes and its
+  // acceleration limits, draws the goal and the start, arms the controller's watchdog, moves there and enters
+  // servo mode. A controller that is not ready, or a goal or start in collision, makes reset fail with the
   // reason: no episode runs. A failure while the arm may move stops it first.
   void reset(uint64_t seed, float *const *obs) override {
     aacher::aubo_reach::require_buffers(obs, "reset");
@@ -345,17 +363,19 @@ class BridgeReach : public P::GoalEnv {
     claim_arm();
     if (seed != AACHER_SEED_NONE) rng_.seed(seed);
     try {
-      connect();
-      if (const std::string why = not_ready(); !why.empty())
+      if (const std::string why = connect_and_check(); !why.empty())
         throw P::Error(AACHER_IO_ERROR, "reset: the controller is not ready for motion: " + why);
+      check_acceleration_limits();
       arm_ = ctl_.joints();
       const Joints start = pick_goal_and_start();
+      if (!c_.dry_run) arm_watchdog();
       if (!c_.dry_run && c_.start != "current") move_to(start);
       if (!c_.dry_run) {
         may_move_ = true;
         ctl_.set_servo_mode(true);
       }
       arm_ = ctl_.joints();
+      feed_watchdog();
     } catch (const RpcError &e) {
       abort_reset(true);
       throw P::Error(AACHER_IO_ERROR, std::string("reset: ") + e.what());
@@ -363,40 +383,52 @@ class BridgeReach : public P::GoalEnv {
       abort_reset(false);
       throw;
     }
-    target_ = arm_;
+    target_ = previous_target_ = arm_;  // at rest
     last_send_ = Clock::now();
     steps_ = 0;
     done_ = false;
     write(obs);
   }
 
+  // One step. Whatever goes wrong in it (a fault, a refused or late request, an exception of any kind) stops the
+  // arm and ends the episode truncated, with the reason as {"reason": "..."} in the step info.
   void step(const float *action, float *const *obs, aacher_step_result &r) override {
     aacher::aubo_reach::require_buffers(obs, "step");
     if (done_) throw std::logic_error("step after the episode ended: call reset first");
     info_.clear();
-    bool link_failed = false;
+    bool drop_link = false;  // after an exception of unknown origin the link may be mid-request
     try {
       move_one_step(action);
     } catch (const Fault &f) {
       info_ = f.reason;
+    } catch (const BudgetError &e) {
+      info_ = e.what();
     } catch (const RemoteError &e) {
       info_ = std::string("controller error: ") + e.what();
     } catch (const RpcError &e) {
       info_ = std::string("communication fault: ") + e.what();
-      link_failed = true;
+    } catch (const std::exception &e) {
+      info_ = std::string("unexpected error: ") + e.what();
+      drop_link = true;
+    } catch (...) {
+      info_ = "unexpected error (not a std::exception)";
+      drop_link = true;
     }
-    if (!info_.empty()) end_on_fault(link_failed);
+    ctl_.clear_budget();
+    if (!info_.empty()) end_on_fault(drop_link);
     ++steps_;
     write(obs);
     aacher::aubo_reach::score(c_.reward, obs, r);
     r.truncated = (steps_ >= c_.max_steps || !info_.empty()) ? 1 : 0;
     r.info = nullptr;
     if (!info_.empty()) {
-      info_json_ = nlohmann::json({{"reason", info_}}).dump();
+      // A reason may quote the controller's bytes: invalid UTF-8 is replaced, never a throw.
+      info_json_ = nlohmann::json({{"reason", info_}}).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
       r.info = info_json_.c_str();
       P::log(AACHER_LOG_WARN, "aubo_bridge", "episode stopped: " + info_);
     }
     done_ = r.truncated != 0;
+    if (done_ && info_.empty()) end_episode();
     if (done_) release_arm();
   }
 
@@ -421,9 +453,34 @@ class BridgeReach : public P::GoalEnv {
     claimed_ = false;
   }
 
-  // The links, and with a state stream its first sample before any motion.
-  void connect() {
-    if (!ctl_.connected()) ctl_.connect(c_.host, c_.port, c_.connect_timeout, c_.request_timeout);
+  // The link (a new one when there is none or it failed), then the modes, then with a state stream its first
+  // sample. A link of an earlier episode whose first request fails (the controller dropped it in between) is
+  // replaced once: the episode starts rather than failing. Returns not_ready()'s answer.
+  std::string connect_and_check() {
+    bool fresh = false;
+    if (!ctl_.connected() || ctl_.broken()) {
+      ctl_.close();
+      ctl_.connect(c_.host, c_.port, c_.connect_timeout, c_.request_timeout);
+      fresh = true;
+    }
+    std::string why;
+    try {
+      why = not_ready();
+    } catch (const RemoteError &) {
+      throw;
+    } catch (const RpcError &e) {
+      if (fresh) throw;
+      P::log(AACHER_LOG_WARN, "aubo_bridge",
+             "the link to " + c_.key + " failed since the last episode (" + e.what() + "): connecting again");
+      ctl_.close();
+      ctl_.connect(c_.host, c_.port, c_.connect_timeout, c_.request_timeout);
+      why = not_ready();
+    }
+    connect_stream();
+    return why;
+  }
+
+  void connect_stream() {
     if (c_.state_port < 0 || stream_.connected()) return;
     stream_.connect(c_.host, c_.state_port, c_.connect_timeout);
     stream_.pump(std::max(c_.connect_timeout, c_.watchdog_s));
@@ -432,6 +489,37 @@ class BridgeReach : public P::GoalEnv {
       throw RpcError("state stream " + c_.host + ":" + std::to_string(c_.state_port) + ": no sample within " +
                      fmt(std::max(c_.connect_timeout, c_.watchdog_s)) + " s");
     }
+  }
+
+  // max_acceleration must not exceed the controller's own limit of any driven joint.
+  void check_acceleration_limits() {
+    controller_acceleration_ = ctl_.max_accelerations();
+    for (int j = 0; j < kDriven; ++j) {
+      const int k = c_.driven[j];
+      if (c_.max_acceleration > controller_acceleration_[k])
+        throw P::Error(AACHER_INVALID_ARGUMENT, "reset: setting 'max_acceleration' " + fmt(c_.max_acceleration) +
+                                                    " is above the controller's limit " +
+                                                    fmt(controller_acceleration_[k]) + " rad/s^2 of joint " +
+                                                    std::to_string(k + 1) + " (RobotConfig.getJointMaxAccelerations)");
+    }
+  }
+
+  // The controller's watchdog (controller_watchdog_s > 0): armed (action STOP) before anything moves, written once
+  // a step; a host that stops stepping, however it stops, has its arm stopped by the controller.
+  void arm_watchdog() {
+    if (c_.controller_watchdog_s <= 0) return;
+    try {
+      ctl_.set_watchdog(kWatchdogKey, c_.controller_watchdog_s, kWatchdogStop);
+    } catch (const RemoteError &e) {
+      throw RemoteError(std::string(e.what()) + " (setting 'controller_watchdog_s': 0 turns the watchdog off)");
+    }
+    feed_watchdog();
+  }
+
+  void feed_watchdog() {
+    if (c_.dry_run || c_.controller_watchdog_s <= 0) return;
+    ctl_.feed_watchdog(kWatchdogKey, ++feeds_);
+    last_feed_ = Clock::now();
   }
 
   // A reset that failed: stop the arm if it may move, drop the links after a communication fault, free the arm.
@@ -445,17 +533,34 @@ class BridgeReach : public P::GoalEnv {
   }
 
   // A step that faulted: stop the arm (also over a failed link, see Controller::stop), then drop what failed.
-  void end_on_fault(bool link_failed) {
+  void end_on_fault(bool drop_link) {
     if (!c_.dry_run) stop_arm();
-    if (link_failed) ctl_.close();  // reconnected at the next reset
-    stream_.close();                // reconnected (and waited for) at the next reset
+    if (drop_link || ctl_.broken()) ctl_.close();  // reconnected at the next reset
+    stream_.close();                                 // reconnected (and waited for) at the next reset
   }
 
-  // stopJoint, within stop_timeout_s with one reconnect; the controller's own watchdog stops an arm whose
-  // set-points stop arriving, so a stop that is not confirmed is logged, not thrown.
+  // The episode reached max_steps: no step is due before the next reset (which comes after the host's updates,
+  // for any time), so the arm leaves servo mode and the watchdog is disarmed. If that fails the arm is stopped.
+  void end_episode() {
+    if (c_.dry_run || !may_move_) return;
+    try {
+      ctl_.set_servo_mode(false);
+      if (c_.controller_watchdog_s > 0) ctl_.set_watchdog(kWatchdogKey, c_.controller_watchdog_s, kWatchdogNone);
+      may_move_ = false;
+    } catch (const RpcError &e) {
+      P::log(AACHER_LOG_WARN, "aubo_bridge",
+             std::string("leaving servo mode at the episode's end failed (") + e.what() + "): stopping the arm");
+      stop_arm();
+      if (ctl_.broken()) ctl_.close();
+    }
+  }
+
+  // stopJoint, within stop_timeout_s with one reconnect, a refused one sent again; the controller's watchdog and
+  // servo timeout stop an arm whose set-points stop arriving, so a stop that is not confirmed is logged, not thrown.
   void stop_arm() {
     if (c_.dry_run) return;
-    const std::string why = ctl_.stop(c_.stop_timeout);
+    const std::string why =
+        ctl_.stop(c_.stop_timeout, [](const std::string &w) { P::log(AACHER_LOG_WARN, "aubo_bridge", w); });
     if (why.empty())
       may_move_ = false;
     else
@@ -521,7 +626,8 @@ class BridgeReach : public P::GoalEnv {
     return c_.home;
   }
 
-  // A planned joint move to the episode's start (outside servo mode), then waits until the arm is there.
+  // A planned joint move to the episode's start (outside servo mode), then waits until the arm is there, writing
+  // the watchdog's variable meanwhile.
   void move_to(const Joints &start) {
     may_move_ = true;
     ctl_.set_servo_mode(false);
@@ -532,6 +638,7 @@ class BridgeReach : public P::GoalEnv {
     const auto deadline = Clock::now() + std::chrono::duration<double>(c_.move_timeout);
     for (;;) {
       arm_ = ctl_.joints();
+      feed_watchdog();
       double err = 0;
       for (int k = 0; k < kArm; ++k) err = std::max(err, std::fabs(arm_[k] - goal[k]));
       if (err < 0.01) return;
@@ -540,33 +647,59 @@ class BridgeReach : public P::GoalEnv {
     }
   }
 
-  // The next set-point: the last one moved by 0.05 a, at most max_lead_rad ahead of the measured joints (a
-  // lagging or blocked arm gets a bounded following error), inside [lower, upper] (the limits win).
+  // The next set-point: the last one moved by 0.05 a, where that move differs from the last period's by at most
+  // max_acceleration x period^2 (the set-point's acceleration bound, also as it picks up after the lead bound held
+  // it), at most max_lead_rad ahead of the measured joints (a lagging or blocked arm gets a bounded following
+  // error), inside [lower, upper]. The last two win over the acceleration bound.
   ArmJoints next_target(const float *action) const {
+    const double change = c_.max_acceleration * c_.period * c_.period;
     Joints want{};
     for (int j = 0; j < kDriven; ++j) {
       const int k = c_.driven[j];
       const double a = std::isfinite(action[j]) ? std::clamp<double>(action[j], -c_.max_u, c_.max_u) : 0.0;
-      const double led = std::clamp(target_[k] + aacher::aubo_reach::kStepScale * a, arm_[k] - c_.max_lead,
-                                    arm_[k] + c_.max_lead);
+      const double last = target_[k] - previous_target_[k];
+      const double move = std::clamp(aacher::aubo_reach::kStepScale * a, last - change, last + change);
+      const double led = std::clamp(target_[k] + move, arm_[k] - c_.max_lead, arm_[k] + c_.max_lead);
       want[j] = std::clamp(led, c_.lo[j], c_.hi[j]);
     }
     return with_driven(target_, want);
   }
 
-  // One control period: new set-point, checks, servoJoint, pacing, new state. Throws Fault/RpcError.
-  void move_one_step(const float *action) {
-    const ArmJoints next = next_target(action);
-    for (int k = 0; k < kArm; ++k) {  // the set-point moves linearly over one period: its speed must be allowed
+  // The set-point moves linearly over one period: its speed must be allowed (speed_fraction of the URDF's velocity
+  // limits), and its change of speed must be within the controller's acceleration limits. Else the step is refused.
+  void check_motion(const ArmJoints &next) const {
+    for (int k = 0; k < kArm; ++k) {
       const double v = std::fabs(next[k] - target_[k]) / c_.period, vmax = c_.velocity_limit[k] * c_.speed_fraction;
       if (v > vmax)
         throw Fault{"velocity limit: joint " + std::to_string(k + 1) + " would need " + fmt(v) + " rad/s > " +
                     fmt(vmax) + " (speed_fraction " + fmt(c_.speed_fraction) + "); target refused"};
+      const double acc = std::fabs(next[k] - 2 * target_[k] + previous_target_[k]) / (c_.period * c_.period);
+      if (acc > controller_acceleration_[k])
+        throw Fault{"acceleration limit: joint " + std::to_string(k + 1) + " would need " + fmt(acc) +
+                    " rad/s^2 > the controller's " + fmt(controller_acceleration_[k]) + "; target refused"};
     }
+  }
+
+  // One control period: the watchdog's time, new set-point, checks, servoJoint, the watchdog written, pacing, new
+  // state. The controller requests share the period as their time budget. Throws Fault/RpcError.
+  void move_one_step(const float *action) {
+    if (c_.controller_watchdog_s > 0 && !c_.dry_run) {
+      if (const double idle = seconds_since(last_feed_); idle > c_.controller_watchdog_s)
+        throw Fault{"the host did not step for " + fmt(idle) + " s (controller_watchdog_s " +
+                    fmt(c_.controller_watchdog_s) + "): the controller's watchdog has stopped the arm"};
+    }
+    const ArmJoints next = next_target(action);
+    check_motion(next);
     if (const std::string c = collision(next); !c.empty()) throw Fault{"collision: " + c + " (set-point refused)"};
+    ctl_.set_budget(c_.step_budget, c_.step_budget == c_.period ? "control_period " + fmt(c_.period) + " s"
+                                                                 : "step_budget_s " + fmt(c_.step_budget));
     if (const std::string why = not_ready(); !why.empty()) throw Fault{"not ready for motion: " + why};
     check_stream();
-    if (!c_.dry_run) servo(next);
+    if (!c_.dry_run) {
+      servo(next);
+      feed_watchdog();
+    }
+    previous_target_ = target_;
     target_ = next;
     wait_out_period();
     arm_ = ctl_.joints();
@@ -633,13 +766,15 @@ class BridgeReach : public P::GoalEnv {
   std::unique_ptr<aacher::aubo::ArmCollisions> collisions_;  // null: collisions off
   Joints goal_{};
   bool process_claimed_ = false;  // this instance counts in this process's claim on the arm (until destroyed)
-  bool claimed_ = false;   // this instance holds the arm in this process (from reset to the episode's end)
-  bool may_move_ = false;  // motion was commanded since the last confirmed stop
-  ArmJoints arm_{}, target_{};  // measured joints; the last set-point sent
+  bool claimed_ = false;          // this instance holds the arm in this process (from reset to the episode's end)
+  bool may_move_ = false;         // motion was commanded since the last confirmed stop or end of servo mode
+  ArmJoints arm_{}, target_{}, previous_target_{};  // measured joints; the last set-point sent, the one before
+  ArmJoints controller_acceleration_{};             // RobotConfig.getJointMaxAccelerations, read in reset
   aacher::aubo_reach::Rng rng_;
   aacher::bridge::Controller ctl_;
   StateStream stream_;
-  Clock::time_point last_send_;
+  Clock::time_point last_send_, last_feed_;  // last_feed_: the watchdog's variable last written
+  int64_t feeds_ = 0;
   uint32_t steps_ = 0;
   bool done_ = true;
   std::string info_, info_json_;
@@ -660,7 +795,13 @@ const double kHome[kDriven] = {0, 0, 0, 0};
       P::param_float("stop_timeout_s", 0.5, 0.01, 10.0, "deadline of a stop, one reconnect included"),              \
       P::param_float("speed_fraction", 0.8, 0.01, 1.0, "fraction of the joint velocity limits a step may use"),     \
       P::param_float("max_lead_rad", 0.2, 0.01, 3.0, "the set-point stays this close to the measured joints, rad"), \
+      P::param_float("max_acceleration", 10.0, 0.1, 100.0,                                                          \
+                     "bound of the set-point's acceleration, rad/s^2 (at most the controller's own limits)"),       \
+      P::param_float("controller_watchdog_s", 0.5, 0.0, 10.0,                                                       \
+                     "the controller's watchdog (stops the arm) when no step comes for this long, s; 0: off"),      \
       P::param_float("control_period", 0.1, 0.004, 1.0, "time per step (servoJoint time), s; simbody_aubo's too"),  \
+      P::param_float("step_budget_s", 0.0, 0.0, 10.0,                                                               \
+                     "time budget of one step's controller requests, s; 0: control_period"),                        \
       P::param_int("state_port", -1, -1, 65535, "the emulator's state stream port for the watchdog; -1: none"),     \
       P::param_float("watchdog_s", 0.1, 0.005, 10.0, "with a state stream: no motion when its last sample is older"), \
       P::param_bool("collisions", true, "refuse goals, starts and set-points the capsule model finds in collision"), \

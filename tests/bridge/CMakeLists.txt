@@ -7,9 +7,11 @@ if(TARGET aubo_bridge AND TARGET aubo_emulator)
   target_link_libraries(test_bridge PRIVATE aacher_sdk aubo_capsules nlohmann_json::nlohmann_json GTest::gtest_main
                                             Threads::Threads ${CMAKE_DL_LIBS})
   # SLACK_SCALE: the sanitizers slow every call, so the timing bounds' slack is three times as large there.
+  # BRIDGE_TEST_SANITIZED: their runtime provides operator new, which one test replaces otherwise.
   target_compile_definitions(test_bridge PRIVATE BRIDGE_PLUGIN="$<TARGET_FILE:aubo_bridge>"
                                                  AUBO_EMULATOR="$<TARGET_FILE:aubo_emulator>"
-                                                 SLACK_SCALE=$<IF:$<BOOL:${AACHER_SANITIZE}>,3,1>)
+                                                 SLACK_SCALE=$<IF:$<BOOL:${AACHER_SANITIZE}>,3,1>
+                                                 BRIDGE_TEST_SANITIZED=$<BOOL:${AACHER_SANITIZE}>)
   add_dependencies(test_bridge aubo_bridge aubo_emulator)
   gtest_discover_tests(test_bridge TEST_PREFIX "bridge." DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)
 

@@ -8,4 +8,6 @@ dir=$(mktemp -d) || exit 1
 # (rightly) refuse the next reset; the collision path is covered by the fault tests.
 . "$(dirname "$0")/emulator.sh"
 start_emulator "$dir" "$emulator" --collisions off
-AACHER_AUBO_PORT=$port "$aacher" check-plugin "$plugin"
+# A generous step time budget: the checks are not about timing, and under ASan on a loaded machine a step's requests
+# can take longer than its period.
+AACHER_AUBO_PORT=$port "$aacher" check-plugin "$plugin" --set step_budget_s=1

@@ -8,9 +8,11 @@ dir=$(mktemp -d) || exit 1
 . "$(dirname "$0")/emulator.sh"
 start_emulator "$dir" "$emulator" --log "$dir/targets.log"
 export AACHER_AUBO_PORT=$port
-"$aacher" train "$config" --set run_dir="$dir/run" --set train.epochs=1 --set train.cycles=1 \
+# A generous step time budget: this checks the path on a shared, loaded machine, not timing (test_bridge.cpp does).
+budget="--set env.step_budget_s=0.5"
+"$aacher" train "$config" --set run_dir="$dir/run" --set train.epochs=1 --set train.cycles=1 $budget \
   --set train.batches_per_cycle=5 --set train.test_episodes=1 || { echo "train on the bridge failed"; exit 1; }
-"$aacher" eval "$config" --checkpoint "$dir/run" --set train.test_episodes=2 >"$dir/eval" ||
+"$aacher" eval "$config" --checkpoint "$dir/run" --set train.test_episodes=2 $budget >"$dir/eval" ||
   { echo "eval on the bridge failed"; cat "$dir/eval"; exit 1; }
 cat "$dir/eval"
 grep -q '^test/episodes 2$' "$dir/eval" || { echo "eval did not report 2 episodes"; exit 1; }

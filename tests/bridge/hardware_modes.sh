@@ -43,8 +43,10 @@ check_targets() {
 }
 
 tiny="--set train.epochs=2 --set train.cycles=1 --set train.batches_per_cycle=5 --set train.test_episodes=1"
-# 0.05 s control period on both sides: half the wall time of the configs' 0.1 s per hardware step.
-fast="--set hardware.env.control_period=0.05"
+# 0.05 s control period on both sides: half the wall time of the configs' 0.1 s per hardware step. These tests check
+# the loop on a shared, loaded machine: a generous step time budget (step_budget_s; its own test is in
+# test_bridge.cpp) keeps a late answer from cutting an episode short and changing the counted targets.
+fast="--set hardware.env.control_period=0.05 --set hardware.env.step_budget_s=0.5"
 
 case $mode in
 each_epoch)
@@ -170,7 +172,8 @@ sim_checkpoint)
     --set train.cycles=1 --set train.batches_per_cycle=5 --set train.test_episodes=1 >/dev/null || fail "sim train"
   start_emulator "$dir" "$emulator" --log "$dir/targets.log"
   AACHER_AUBO_PORT=$port "$aacher" eval "$configs/aubo_bridge_eval.yaml" --checkpoint "$dir/sim" \
-    --set train.test_episodes=1 >"$dir/eval" 2>&1 || { cat "$dir/eval"; fail "eval of a Simbody checkpoint on the bridge"; }
+    --set train.test_episodes=1 --set env.step_budget_s=0.5 >"$dir/eval" 2>&1 ||
+    { cat "$dir/eval"; fail "eval of a Simbody checkpoint on the bridge"; }
   cat "$dir/eval"
   grep -q '^test/episodes 1$' "$dir/eval" || fail "eval did not report 1 episode"
   check_targets 50
@@ -192,7 +195,8 @@ transfer)
   tail -n 3 "$dir/train"
   cat >"$dir/eval.yaml" <<EOF
 seed: 1
-env: {id: AuboReachFixed, plugin: aubo_bridge, host: 127.0.0.1, port: 0, start: home, max_u: 1.7, reward_type: dense}
+env: {id: AuboReachFixed, plugin: aubo_bridge, host: 127.0.0.1, port: 0, start: home, max_u: 1.7, reward_type: dense,
+      step_budget_s: 0.5}
 agent: {id: ddpg_her, max_u: 1.7, layernorm: false}
 train: {episodes_per_cycle: 1, test_episodes: 3}
 EOF

@@ -16,14 +16,17 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <future>
 #include <map>
+#include <new>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "capsules.hpp"
@@ -128,6 +131,20 @@ struct Emulator {
     return static_cast<size_t>(std::count_if(t.begin(), t.end(), [&](const Target &x) { return x.kind == kind; }));
   }
   size_t stops() const { return count("stop"); }
+  nlohmann::json status() const {
+    aacher::bridge::RpcClient c;
+    c.connect("127.0.0.1", port, 2);
+    return c.call("emulator.status", nlohmann::json::array(), 2);
+  }
+  // Waits up to `within` s for a log line of `kind`; the seconds it took, or -1.
+  double wait_for(const std::string &kind, double within) const {
+    const auto t0 = Clock::now();
+    while (seconds_since(t0) < within) {
+      if (count(kind) > 0) return seconds_since(t0);
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    return -1;
+  }
 };
 
 // The lock file of the bridge's claim on the arm at 127.0.0.1:port (its README, "One driver per arm"); a test
@@ -183,6 +200,9 @@ struct Env {
       return;
     }
     o.i["port"] = port;
+    // The step time budget is the control period (0.1 s) unless a test sets it: three times that under the
+    // sanitizers, which slow every request.
+    if (!o.f.count("step_budget_s")) o.f["step_budget_s"] = slack(0.1);
     std::vector<aacher_setting> items;
     for (uint32_t k = 0; k < d->param_count; ++k) {
       aacher_setting it{d->params[k].key, d->params[k].default_value};
@@ -628,7 +648,8 @@ TEST(Bridge, AResetThatFailsDuringTheMoveStopsTheArm) {
 }
 
 // The stop keeps its own deadline (stop_timeout_s, one reconnect included) on a controller that stops answering:
-// the step takes the failed request's deadline plus the stop's, and both stops (old link, fresh link) arrive.
+// the step takes the failed request's deadline (the step's time budget, control_period 0.1 s, is the shorter of
+// it and request_timeout_s) plus the stop's, and both stops (old link, fresh link) arrive.
 TEST(Bridge, TheStopKeepsItsDeadlineOnASilentController) {
   Emulator emu;
   Env e("AuboReach", emu.port, {{}, {{"request_timeout_s", 0.2}, {"stop_timeout_s", 0.3}}, {}, {}});
@@ -639,8 +660,8 @@ TEST(Bridge, TheStopKeepsItsDeadlineOnASilentController) {
   ASSERT_EQ(e.step({0.5f, 0, 0, 0}), AACHER_OK) << e.error;
   const double took = seconds_since(t0);
   EXPECT_TRUE(e.r.truncated);
-  EXPECT_GT(took, 0.2 + 0.3 - 0.02);
-  EXPECT_LT(took, 0.2 + 0.3 + slack(0.15));
+  EXPECT_GT(took, 0.1 + 0.3 - 0.02);
+  EXPECT_LT(took, 0.1 + 0.3 + slack(0.15));
   EXPECT_EQ(emu.stops(), 2u);
 }
 
@@ -710,7 +731,7 @@ TEST(Bridge, TheRtdePortIsRefusedForTheStateStream) {
 }
 
 
-// ---- Deadlines against a talking peer, replies that are cut or refused ----------------------------------------
+// ---- The host's ends, deadlines against a talking peer, one driver per arm, acceleration, replies --------------
 
 // Runs f in a thread; when it has not returned within `within` s, runs unblock (which must make f return) and
 // says so. For the tests of deadlines, so that a hang fails the test instead of stalling it.
@@ -721,6 +742,111 @@ bool returns_within(double within, F f, G unblock) {
   unblock();
   done.wait();
   return false;
+}
+
+// The bridge driven from a child process that is SIGKILLed mid-episode (as a host that is killed): nothing in the
+// process can stop the arm. Returns the seconds from the kill until the emulator logged `kind`, or -1.
+double seconds_until_stopped_after_kill(Emulator &emu, const Overrides &o, const std::string &kind) {
+  int ready[2];
+  if (pipe(ready) != 0) return -1;
+  const pid_t pid = fork();
+  if (pid == 0) {
+    close(ready[0]);
+    Env e("AuboReach", emu.port, o);
+    if (!e.env || e.reset() != AACHER_OK) _exit(2);
+    for (int t = 0;; ++t) {
+      if (e.step({t % 2 ? 0.3f : -0.3f, 0, 0, 0}) != AACHER_OK || e.r.truncated) _exit(3);
+      if (t == 3 && write(ready[1], "x", 1) != 1) _exit(4);
+    }
+  }
+  close(ready[1]);
+  pollfd p{ready[0], POLLIN, 0};
+  char c = 0;
+  const bool stepping = poll(&p, 1, 10000) == 1 && read(ready[0], &c, 1) == 1;
+  close(ready[0]);
+  kill(pid, SIGKILL);
+  const auto t0 = Clock::now();
+  waitpid(pid, nullptr, 0);
+  std::remove(lock_file(emu.port).c_str());  // left by the killed driver (unlocked: the kernel dropped its lock)
+  if (!stepping) return -1;
+  const double found = emu.wait_for(kind, 3.0);
+  return found < 0 ? -1 : seconds_since(t0);
+}
+
+// A host killed mid-episode (SIGKILL, a crash): the controller's servo timeout, which the emulator models with
+// --servo-timeout-periods, stops the arm and leaves servo mode; no target arrives after it.
+TEST(Bridge, AKilledHostIsStoppedByTheControllersServoTimeout) {
+  Emulator emu({"--servo-timeout-periods", "3"});
+  ASSERT_GT(emu.port, 0);
+  const Overrides o{{{"max_steps", 1000}}, {{"controller_watchdog_s", 0.0}}, {}, {}};  // no watchdog
+  const double took = seconds_until_stopped_after_kill(emu, o, "timeout");
+  std::printf("[ killed   ] the servo timeout stopped the arm %.3f s after the kill\n", took);
+  ASSERT_GE(took, 0) << "no servo timeout logged";
+  EXPECT_LT(took, 3 * 0.1 + slack(0.2));  // 3 periods after the last servoJoint
+  const auto t = emu.targets();
+  EXPECT_EQ(t.back().kind, "timeout");
+  EXPECT_FALSE(emu.status()["servo_mode"].get<bool>());
+}
+
+// The same with the controller's watchdog (RegisterControl.setWatchDog, action STOP), which the bridge arms in
+// reset and feeds every step: it fires controller_watchdog_s after the last step, with no servo timeout at all.
+TEST(Bridge, AKilledHostIsStoppedByTheControllersWatchdog) {
+  Emulator emu;
+  ASSERT_GT(emu.port, 0);
+  const Overrides o{{{"max_steps", 1000}}, {{"controller_watchdog_s", 0.3}}, {}, {}};
+  const double took = seconds_until_stopped_after_kill(emu, o, "watchdog");
+  std::printf("[ killed   ] the watchdog stopped the arm %.3f s after the kill\n", took);
+  ASSERT_GE(took, 0) << "no watchdog logged";
+  EXPECT_LT(took, 0.3 + slack(0.2));
+  const auto t = emu.targets();
+  EXPECT_EQ(t.back().kind, "watchdog");
+  EXPECT_EQ(t.back().code, 2);  // STOP
+  EXPECT_FALSE(emu.status()["servo_mode"].get<bool>());
+}
+
+// A host that stops stepping but lives on (a hang, a debugger) finds its next step refused: the watchdog has
+// stopped the arm in the meantime, and the step says why instead of sending a set-point.
+TEST(Bridge, AStepAfterTheWatchdogFiredEndsTheEpisode) {
+  Emulator emu;
+  Env e("AuboReach", emu.port, {{}, {{"controller_watchdog_s", 0.2}}, {}, {}});
+  ASSERT_TRUE(e.env) << e.error;
+  ASSERT_EQ(e.reset(), AACHER_OK) << e.error;
+  ASSERT_EQ(e.step({0.5f, 0, 0, 0}), AACHER_OK) << e.error;
+  ASSERT_FALSE(e.r.truncated) << e.info;
+  ASSERT_GE(emu.wait_for("watchdog", 2.0), 0);
+  const size_t sent = emu.count("servo");
+  ASSERT_EQ(e.step({0.5f, 0, 0, 0}), AACHER_OK) << e.error;
+  EXPECT_TRUE(e.r.truncated);
+  EXPECT_NE(e.info.find("controller_watchdog_s 0.2"), std::string::npos) << e.info;
+  EXPECT_EQ(emu.count("servo"), sent);
+}
+
+// A normal episode end leaves servo mode (the next step is not due: a reset comes first, after the host's
+// updates) and disarms the watchdog; destroying the env then has nothing to stop.
+TEST(Bridge, ANormalEpisodeEndLeavesServoMode) {
+  Emulator emu;
+  {
+    Env e("AuboReach", emu.port, {{{"max_steps", 3}}, {{"controller_watchdog_s", 0.2}}, {}, {}});
+    ASSERT_TRUE(e.env) << e.error;
+    ASSERT_EQ(e.reset(), AACHER_OK) << e.error;
+    EXPECT_TRUE(emu.status()["servo_mode"].get<bool>());
+    do {
+      ASSERT_EQ(e.step({0.5f, 0, 0, 0}), AACHER_OK) << e.error;
+    } while (!e.r.truncated);
+    EXPECT_TRUE(e.info.empty()) << e.info;
+    EXPECT_FALSE(emu.status()["servo_mode"].get<bool>());
+    const auto t = emu.targets();
+    EXPECT_EQ(t.back().kind, "exit_servo");
+    std::this_thread::sleep_for(std::chrono::milliseconds(400));  // past the watchdog's timeout: it was disarmed
+    EXPECT_EQ(emu.count("watchdog"), 0u);
+    ASSERT_EQ(e.reset(2), AACHER_OK) << e.error;  // the next episode enters servo mode again
+    ASSERT_EQ(e.step({0.5f, 0, 0, 0}), AACHER_OK) << e.error;
+    EXPECT_FALSE(e.r.truncated) << e.info;
+    do {
+      ASSERT_EQ(e.step({0.5f, 0, 0, 0}), AACHER_OK) << e.error;
+    } while (!e.r.truncated);
+  }
+  EXPECT_EQ(emu.stops(), 0u);
 }
 
 // A controller that keeps talking (a line "x" over and over, or valid answers with another id) cannot hold a
@@ -769,6 +895,103 @@ TEST(Bridge, DeadlinesHoldAgainstAControllerThatKeepsTalking) {
   }
 }
 
+// Two processes on one arm (mpirun, sweep --jobs, a Slurm array over a bridge config): the second is refused at
+// reset, naming the arm and the process that holds it; once that process is gone (even SIGKILLed), the arm is free.
+TEST(Bridge, ASecondProcessCannotDriveTheArm) {
+  Emulator emu;
+  int ready[2];
+  ASSERT_EQ(pipe(ready), 0);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    close(ready[0]);
+    Env e("AuboReach", emu.port, {{{"max_steps", 2}}, {}, {}, {}});
+    if (!e.env || e.reset() != AACHER_OK) _exit(2);
+    // The claim lasts as long as the env, not only the episode: a driver between episodes keeps the arm.
+    while (!e.r.truncated)
+      if (e.step({0, 0, 0, 0}) != AACHER_OK) _exit(3);
+    if (write(ready[1], "x", 1) != 1) _exit(4);
+    pause();
+    _exit(0);
+  }
+  close(ready[1]);
+  pollfd p{ready[0], POLLIN, 0};
+  char c = 0;
+  ASSERT_TRUE(poll(&p, 1, 10000) == 1 && read(ready[0], &c, 1) == 1) << "the first driver did not start";
+  close(ready[0]);
+  Env e("AuboReach", emu.port);
+  ASSERT_TRUE(e.env) << e.error;
+  EXPECT_EQ(e.reset(), AACHER_IO_ERROR);
+  const std::string arm = "127.0.0.1:" + std::to_string(emu.port);
+  EXPECT_NE(e.error.find("the arm at " + arm + " is claimed by process " + std::to_string(pid)), std::string::npos)
+      << e.error;
+  EXPECT_NE(e.error.find(lock_file(emu.port)), std::string::npos) << e.error;
+  EXPECT_EQ(emu.count("servo"), 2u);  // only the first driver's episode
+  kill(pid, SIGKILL);
+  waitpid(pid, nullptr, 0);
+  ASSERT_EQ(e.reset(), AACHER_OK) << e.error;
+  ASSERT_EQ(e.step({0, 0, 0, 0}), AACHER_OK) << e.error;
+}
+
+// The set-point's acceleration is bounded by max_acceleration: alternating full actions (17 rad/s^2 unbounded)
+// and the catch-up after a blocked arm is released (from rest to full speed in one period: 8.5 rad/s^2) stay
+// within it. While the lead bound holds the set-point to a blocked arm, only the controller's limit holds.
+TEST(Bridge, TheSetPointsAccelerationIsBounded) {
+  Emulator emu;
+  {
+    Env e("AuboReach", emu.port, {{}, {{"max_acceleration", 5.0}, {"max_lead_rad", 0.15}}, {}, {}});
+    ASSERT_TRUE(e.env) << e.error;
+    ASSERT_EQ(e.reset(), AACHER_OK) << e.error;
+    const auto steps = [&](int n, std::array<float, 4> a, bool alternate) {
+      for (int t = 0; t < n; ++t) {
+        const float sign = alternate && t % 2 ? -1.f : 1.f;
+        ASSERT_EQ(e.step({sign * a[0], sign * a[1], sign * a[2], sign * a[3]}), AACHER_OK) << e.error;
+        ASSERT_FALSE(e.r.truncated) << e.info;
+      }
+    };
+    steps(6, {1.7f, -1.7f, 1.7f, 0}, true);
+    const size_t alternated = emu.count("servo");
+    emu.inject("freeze_arm");
+    steps(4, {1.7f, 0, 0, 0}, false);
+    const size_t frozen = emu.count("servo");
+    emu.inject("clear");
+    steps(5, {1.7f, 0, 0, 0}, false);
+    std::vector<std::array<double, 6>> q;  // the start (the move's target), then every set-point
+    for (const auto &t : emu.targets())
+      if (t.kind == "move" || t.kind == "servo") q.push_back(t.q);
+    ASSERT_EQ(q.size(), emu.count("servo") + 1);
+    const double T = 0.1;
+    for (size_t i = 1; i < q.size(); ++i)
+      for (int k = 0; k < 4; ++k) {
+        const double v = (q[i][k] - q[i - 1][k]) / T, v0 = i >= 2 ? (q[i - 1][k] - q[i - 2][k]) / T : 0.0;
+        const double acc = std::fabs(v - v0) / T;
+        EXPECT_LE(acc, k < 3 ? 31.104877758314785 : 20.73625684294463) << "set-point " << i << " joint " << k;
+        if (i <= alternated || i > frozen) {
+          EXPECT_LE(acc, 5.0 + 1e-6) << "set-point " << i << " joint " << k;
+        }
+      }
+  }
+  // A bound above the controller's own limit (RobotConfig.getJointMaxAccelerations) is refused at reset.
+  Env high("AuboReach", emu.port, {{}, {{"max_acceleration", 40.0}}, {}, {}});
+  ASSERT_TRUE(high.env) << high.error;
+  EXPECT_EQ(high.reset(), AACHER_INVALID_ARGUMENT);
+  EXPECT_NE(high.error.find("setting 'max_acceleration' 40 is above the controller's limit 31.1 rad/s^2 of joint 1"),
+            std::string::npos)
+      << high.error;
+}
+
+// A link the controller dropped between episodes is reconnected once at the next reset: the episode runs.
+TEST(Bridge, ALinkDroppedBetweenEpisodesIsReconnectedAtReset) {
+  Emulator emu;
+  Env e("AuboReach", emu.port, {{{"max_steps", 2}}, {}, {}, {}});
+  ASSERT_TRUE(e.env) << e.error;
+  ASSERT_EQ(e.reset(), AACHER_OK) << e.error;
+  while (!e.r.truncated) ASSERT_EQ(e.step({0.5f, 0, 0, 0}), AACHER_OK) << e.error;
+  emu.inject("drop_connection");  // closes every other client: the bridge's link
+  ASSERT_EQ(e.reset(2), AACHER_OK) << e.error;
+  ASSERT_EQ(e.step({0.5f, 0, 0, 0}), AACHER_OK) << e.error;
+  EXPECT_FALSE(e.r.truncated) << e.info;
+}
+
 // A reason cut inside a UTF-8 character (a reply quoted to 80 bytes) is still written as valid JSON in the info:
 // the step ends truncated with it and the arm is stopped, instead of the step failing.
 TEST(Bridge, AReasonWithAMultiByteCharacterAtTheCutIsValidJson) {
@@ -806,6 +1029,23 @@ TEST(Bridge, ARefusedStopIsRetried) {
   EXPECT_EQ(codes, (std::vector<int>{1, 1, 0}));
 }
 
+// The controller requests of one step share one control period: a controller that answers each in 30 ms (five
+// requests: 150 ms of a 100 ms period) ends the episode with that reason, and the arm is stopped.
+TEST(Bridge, AStepWhoseRequestsOverrunTheControlPeriodEndsTheEpisode) {
+  Emulator emu;
+  Env e("AuboReach", emu.port, {{}, {{"step_budget_s", 0.0}}, {}, {}});  // 0: the control period
+  ASSERT_TRUE(e.env) << e.error;
+  ASSERT_EQ(e.reset(), AACHER_OK) << e.error;
+  ASSERT_EQ(e.step({0.5f, 0, 0, 0}), AACHER_OK) << e.error;
+  ASSERT_FALSE(e.r.truncated) << e.info;
+  emu.inject("delay_ms", 30);
+  ASSERT_EQ(e.step({0.5f, 0, 0, 0}), AACHER_OK) << e.error;
+  EXPECT_TRUE(e.r.truncated);
+  EXPECT_NE(e.info.find("step time budget"), std::string::npos) << e.info;
+  EXPECT_NE(e.info.find("control_period 0.1 s"), std::string::npos) << e.info;
+  EXPECT_GE(emu.stops(), 1u);
+}
+
 // Joint limits come from the robot description (robots/aubo_i5/aubo_i5.urdf: +-3.04 rad), and a fixed goal must
 // lie inside [lower, upper]: a setting outside is refused when the env is made, naming it, the value and the limit.
 TEST(Bridge, JointLimitsComeFromTheRobotDescription) {
@@ -828,41 +1068,45 @@ TEST(Bridge, JointLimitsComeFromTheRobotDescription) {
   EXPECT_TRUE(ok.env) << ok.error;
 }
 
-// Two processes on one arm (mpirun, sweep --jobs, a Slurm array over a bridge config): the second is refused at
-// reset, naming the arm and the process that holds it; once that process is gone (even SIGKILLed), the arm is free.
-TEST(Bridge, ASecondProcessCannotDriveTheArm) {
+#if !BRIDGE_TEST_SANITIZED
+// operator new, replaced for this program (the dlopen'd plugin's allocations included), can be told to fail once:
+// an allocation failure is an exception that step() does not expect.
+std::atomic<bool> g_fail_next_allocation{false};
+#endif
+
+}  // namespace
+
+#if !BRIDGE_TEST_SANITIZED
+// Not inlined: the compiler would otherwise pair its own knowledge of new with the free below and warn.
+[[gnu::noinline]] void *operator new(std::size_t n) {
+  if (g_fail_next_allocation.exchange(false)) throw std::bad_alloc();
+  if (void *p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+[[gnu::noinline]] void operator delete(void *p) noexcept { std::free(p); }
+[[gnu::noinline]] void operator delete(void *p, std::size_t) noexcept { std::free(p); }
+#endif
+
+namespace {
+
+// An exception step() does not expect (here: an allocation fails) still stops the arm and ends the episode with
+// the reason in the info, instead of escaping with the arm in servo mode.
+TEST(Bridge, AnUnexpectedErrorInAStepStopsTheArm) {
+#if BRIDGE_TEST_SANITIZED
+  GTEST_SKIP() << "replaces operator new, which the sanitizers' runtime provides";
+#else
   Emulator emu;
-  int ready[2];
-  ASSERT_EQ(pipe(ready), 0);
-  const pid_t pid = fork();
-  if (pid == 0) {
-    close(ready[0]);
-    Env e("AuboReach", emu.port, {{{"max_steps", 2}}, {}, {}, {}});
-    if (!e.env || e.reset() != AACHER_OK) _exit(2);
-    // The claim lasts as long as the env, not only the episode: a driver between episodes keeps the arm.
-    while (!e.r.truncated)
-      if (e.step({0, 0, 0, 0}) != AACHER_OK) _exit(3);
-    if (write(ready[1], "x", 1) != 1) _exit(4);
-    pause();
-    _exit(0);
-  }
-  close(ready[1]);
-  pollfd p{ready[0], POLLIN, 0};
-  char c = 0;
-  ASSERT_TRUE(poll(&p, 1, 10000) == 1 && read(ready[0], &c, 1) == 1) << "the first driver did not start";
-  close(ready[0]);
   Env e("AuboReach", emu.port);
   ASSERT_TRUE(e.env) << e.error;
-  EXPECT_EQ(e.reset(), AACHER_IO_ERROR);
-  const std::string arm = "127.0.0.1:" + std::to_string(emu.port);
-  EXPECT_NE(e.error.find("the arm at " + arm + " is claimed by process " + std::to_string(pid)), std::string::npos)
-      << e.error;
-  EXPECT_NE(e.error.find(lock_file(emu.port)), std::string::npos) << e.error;
-  EXPECT_EQ(emu.count("servo"), 2u);  // only the first driver's episode
-  kill(pid, SIGKILL);
-  waitpid(pid, nullptr, 0);
   ASSERT_EQ(e.reset(), AACHER_OK) << e.error;
-  ASSERT_EQ(e.step({0, 0, 0, 0}), AACHER_OK) << e.error;
+  g_fail_next_allocation = true;
+  const aacher_status s = e.step({0.5f, 0, 0, 0});
+  EXPECT_FALSE(g_fail_next_allocation.load()) << "nothing was allocated";
+  EXPECT_EQ(s, AACHER_OK) << e.error;
+  EXPECT_TRUE(e.r.truncated);
+  EXPECT_NE(e.info.find("unexpected error: std::bad_alloc"), std::string::npos) << e.info;
+  EXPECT_EQ(emu.stops(), 1u);
+#endif
 }
 
 }  // namespace
