@@ -516,10 +516,13 @@ class BridgeReach : public P::GoalEnv {
     feed_watchdog();
   }
 
+  // last_feed_ is taken before the request: the controller's timeout starts when the write arrives, not earlier,
+  // so a step that finds controller_watchdog_s passed since then is sure the watchdog has fired.
   void feed_watchdog() {
     if (c_.dry_run || c_.controller_watchdog_s <= 0) return;
+    const auto sent = Clock::now();
     ctl_.feed_watchdog(kWatchdogKey, ++feeds_);
-    last_feed_ = Clock::now();
+    last_feed_ = sent;
   }
 
   // A reset that failed: stop the arm if it may move, drop the links after a communication fault, free the arm.
@@ -684,7 +687,7 @@ class BridgeReach : public P::GoalEnv {
   // state. The controller requests share the period as their time budget. Throws Fault/RpcError.
   void move_one_step(const float *action) {
     if (c_.controller_watchdog_s > 0 && !c_.dry_run) {
-      if (const double idle = seconds_since(last_feed_); idle > c_.controller_watchdog_s)
+      if (const double idle = seconds_since(last_feed_); idle >= c_.controller_watchdog_s)
         throw Fault{"the host did not step for " + fmt(idle) + " s (controller_watchdog_s " +
                     fmt(c_.controller_watchdog_s) + "): the controller's watchdog has stopped the arm"};
     }

@@ -13,7 +13,8 @@ if(TARGET aubo_bridge AND TARGET aubo_emulator)
                                                  SLACK_SCALE=$<IF:$<BOOL:${AACHER_SANITIZE}>,3,1>
                                                  BRIDGE_TEST_SANITIZED=$<BOOL:${AACHER_SANITIZE}>)
   add_dependencies(test_bridge aubo_bridge aubo_emulator)
-  gtest_discover_tests(test_bridge TEST_PREFIX "bridge." DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)
+  # 60 s is plenty in Release; a test that starts several emulators took longer under ASan on a loaded machine
+  gtest_discover_tests(test_bridge TEST_PREFIX "bridge." DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120)
 
   if(TARGET aacher)
     add_test(NAME bridge.check_plugin

@@ -72,7 +72,7 @@ struct Emulator {
     const bool stream = std::find(extra.begin(), extra.end(), "--state-port") != extra.end();
     auto lines = [&line] { return std::count(line.begin(), line.end(), '\n'); };
     const auto start = Clock::now();
-    while (seconds_since(start) < 10 && lines() < (stream ? 2 : 1)) {
+    while (seconds_since(start) < slack(10) && lines() < (stream ? 2 : 1)) {
       pollfd p{out[0], POLLIN, 0};
       if (poll(&p, 1, 100) <= 0) continue;
       char c[256];
@@ -200,9 +200,9 @@ struct Env {
       return;
     }
     o.i["port"] = port;
-    // The step time budget is the control period (0.1 s) unless a test sets it: three times that under the
-    // sanitizers, which slow every request.
-    if (!o.f.count("step_budget_s")) o.f["step_budget_s"] = slack(0.1);
+    // A step's requests get 1 s, not the control period, unless a test sets it: these tests share a loaded
+    // machine, where five round trips can take longer than 0.1 s. The budget's own test sets it.
+    if (!o.f.count("step_budget_s")) o.f["step_budget_s"] = 1.0;
     std::vector<aacher_setting> items;
     for (uint32_t k = 0; k < d->param_count; ++k) {
       aacher_setting it{d->params[k].key, d->params[k].default_value};
@@ -306,7 +306,9 @@ TEST_P(BridgeFault, StopsReportsTheReasonAndRecoversAtTheNextReset) {
   const FaultCase &c = GetParam();
   Emulator emu;
   ASSERT_GT(emu.port, 0);
-  Env e("AuboReach", emu.port, {{}, {{"request_timeout_s", 0.2}}, {}, {}});
+  // The deadline is slack-scaled: under the sanitizers even a 2 MiB line can take longer than 0.2 s to arrive.
+  const double deadline = slack(0.2);
+  Env e("AuboReach", emu.port, {{}, {{"request_timeout_s", deadline}}, {}, {}});
   ASSERT_TRUE(e.env) << e.error;
   ASSERT_EQ(e.reset(3), AACHER_OK) << e.error;
   const std::array<float, 4> a = {0.5f, -0.5f, 0.5f, -0.5f};
@@ -326,7 +328,7 @@ TEST_P(BridgeFault, StopsReportsTheReasonAndRecoversAtTheNextReset) {
   EXPECT_NE(e.info.find("\"reason\""), std::string::npos) << e.info;
   EXPECT_NE(e.info.find(c.reason), std::string::npos) << e.info;
   // One deadline for the failing request, one for the stop (stop_timeout_s 0.5), one control period: never a hang.
-  EXPECT_LT(took, 0.2 + 0.5 + 0.05 + slack(0.3)) << e.info;
+  EXPECT_LT(took, deadline + 0.5 + 0.05 + slack(0.3)) << e.info;
   EXPECT_NE(e.step(a), AACHER_OK);  // the episode is over
   if (c.blocks_reset) {
     const auto t1 = Clock::now();
@@ -340,7 +342,7 @@ TEST_P(BridgeFault, StopsReportsTheReasonAndRecoversAtTheNextReset) {
 const FaultCase kFaults[] = {
     {"drop_connection", "drop_connection", 1, 1, "connection closed", false},
     {"stop_answering", "stop_answering", 1, 1, "no answer within", false},
-    {"delay", "delay_ms", 500, 1, "no answer within", false},
+    {"delay", "delay_ms", 1000, 1, "no answer within", false},  // longer than the (slack-scaled) deadline
     {"protective_stop", "protective_stop", 1, 1, "ProtectiveStop", true},
     {"estop", "estop", 1, 1, "SystemEmergencyStop", true},
     {"controller_fault", "fault_mode", 1, 1, "Fault", true},
@@ -648,8 +650,7 @@ TEST(Bridge, AResetThatFailsDuringTheMoveStopsTheArm) {
 }
 
 // The stop keeps its own deadline (stop_timeout_s, one reconnect included) on a controller that stops answering:
-// the step takes the failed request's deadline (the step's time budget, control_period 0.1 s, is the shorter of
-// it and request_timeout_s) plus the stop's, and both stops (old link, fresh link) arrive.
+// the step takes the failed request's deadline plus the stop's, and both stops (old link, fresh link) arrive.
 TEST(Bridge, TheStopKeepsItsDeadlineOnASilentController) {
   Emulator emu;
   Env e("AuboReach", emu.port, {{}, {{"request_timeout_s", 0.2}, {"stop_timeout_s", 0.3}}, {}, {}});
@@ -660,8 +661,8 @@ TEST(Bridge, TheStopKeepsItsDeadlineOnASilentController) {
   ASSERT_EQ(e.step({0.5f, 0, 0, 0}), AACHER_OK) << e.error;
   const double took = seconds_since(t0);
   EXPECT_TRUE(e.r.truncated);
-  EXPECT_GT(took, 0.1 + 0.3 - 0.02);
-  EXPECT_LT(took, 0.1 + 0.3 + slack(0.15));
+  EXPECT_GT(took, 0.2 + 0.3 - 0.02);
+  EXPECT_LT(took, 0.2 + 0.3 + slack(0.15));
   EXPECT_EQ(emu.stops(), 2u);
 }
 
@@ -776,13 +777,13 @@ double seconds_until_stopped_after_kill(Emulator &emu, const Overrides &o, const
 // A host killed mid-episode (SIGKILL, a crash): the controller's servo timeout, which the emulator models with
 // --servo-timeout-periods, stops the arm and leaves servo mode; no target arrives after it.
 TEST(Bridge, AKilledHostIsStoppedByTheControllersServoTimeout) {
-  Emulator emu({"--servo-timeout-periods", "3"});
+  Emulator emu({"--servo-timeout-periods", "5"});
   ASSERT_GT(emu.port, 0);
   const Overrides o{{{"max_steps", 1000}}, {{"controller_watchdog_s", 0.0}}, {}, {}};  // no watchdog
   const double took = seconds_until_stopped_after_kill(emu, o, "timeout");
   std::printf("[ killed   ] the servo timeout stopped the arm %.3f s after the kill\n", took);
   ASSERT_GE(took, 0) << "no servo timeout logged";
-  EXPECT_LT(took, 3 * 0.1 + slack(0.2));  // 3 periods after the last servoJoint
+  EXPECT_LT(took, 5 * 0.1 + slack(0.2));  // 5 periods after the last servoJoint
   const auto t = emu.targets();
   EXPECT_EQ(t.back().kind, "timeout");
   EXPECT_FALSE(emu.status()["servo_mode"].get<bool>());
@@ -793,11 +794,11 @@ TEST(Bridge, AKilledHostIsStoppedByTheControllersServoTimeout) {
 TEST(Bridge, AKilledHostIsStoppedByTheControllersWatchdog) {
   Emulator emu;
   ASSERT_GT(emu.port, 0);
-  const Overrides o{{{"max_steps", 1000}}, {{"controller_watchdog_s", 0.3}}, {}, {}};
+  const Overrides o{{{"max_steps", 1000}}, {{"controller_watchdog_s", 0.5}}, {}, {}};
   const double took = seconds_until_stopped_after_kill(emu, o, "watchdog");
   std::printf("[ killed   ] the watchdog stopped the arm %.3f s after the kill\n", took);
   ASSERT_GE(took, 0) << "no watchdog logged";
-  EXPECT_LT(took, 0.3 + slack(0.2));
+  EXPECT_LT(took, 0.5 + slack(0.2));
   const auto t = emu.targets();
   EXPECT_EQ(t.back().kind, "watchdog");
   EXPECT_EQ(t.back().code, 2);  // STOP
@@ -808,7 +809,7 @@ TEST(Bridge, AKilledHostIsStoppedByTheControllersWatchdog) {
 // stopped the arm in the meantime, and the step says why instead of sending a set-point.
 TEST(Bridge, AStepAfterTheWatchdogFiredEndsTheEpisode) {
   Emulator emu;
-  Env e("AuboReach", emu.port, {{}, {{"controller_watchdog_s", 0.2}}, {}, {}});
+  Env e("AuboReach", emu.port, {{}, {{"controller_watchdog_s", 0.3}}, {}, {}});
   ASSERT_TRUE(e.env) << e.error;
   ASSERT_EQ(e.reset(), AACHER_OK) << e.error;
   ASSERT_EQ(e.step({0.5f, 0, 0, 0}), AACHER_OK) << e.error;
@@ -817,7 +818,7 @@ TEST(Bridge, AStepAfterTheWatchdogFiredEndsTheEpisode) {
   const size_t sent = emu.count("servo");
   ASSERT_EQ(e.step({0.5f, 0, 0, 0}), AACHER_OK) << e.error;
   EXPECT_TRUE(e.r.truncated);
-  EXPECT_NE(e.info.find("controller_watchdog_s 0.2"), std::string::npos) << e.info;
+  EXPECT_NE(e.info.find("controller_watchdog_s 0.3"), std::string::npos) << e.info;
   EXPECT_EQ(emu.count("servo"), sent);
 }
 
@@ -826,7 +827,7 @@ TEST(Bridge, AStepAfterTheWatchdogFiredEndsTheEpisode) {
 TEST(Bridge, ANormalEpisodeEndLeavesServoMode) {
   Emulator emu;
   {
-    Env e("AuboReach", emu.port, {{{"max_steps", 3}}, {{"controller_watchdog_s", 0.2}}, {}, {}});
+    Env e("AuboReach", emu.port, {{{"max_steps", 3}}, {{"controller_watchdog_s", 0.3}}, {}, {}});
     ASSERT_TRUE(e.env) << e.error;
     ASSERT_EQ(e.reset(), AACHER_OK) << e.error;
     EXPECT_TRUE(emu.status()["servo_mode"].get<bool>());
@@ -837,7 +838,7 @@ TEST(Bridge, ANormalEpisodeEndLeavesServoMode) {
     EXPECT_FALSE(emu.status()["servo_mode"].get<bool>());
     const auto t = emu.targets();
     EXPECT_EQ(t.back().kind, "exit_servo");
-    std::this_thread::sleep_for(std::chrono::milliseconds(400));  // past the watchdog's timeout: it was disarmed
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));  // past the watchdog's timeout: it was disarmed
     EXPECT_EQ(emu.count("watchdog"), 0u);
     ASSERT_EQ(e.reset(2), AACHER_OK) << e.error;  // the next episode enters servo mode again
     ASSERT_EQ(e.step({0.5f, 0, 0, 0}), AACHER_OK) << e.error;

@@ -203,12 +203,10 @@ json Emulator::register_call(const std::string &call, const json &params) {
     watchdogs[params[0].get<std::string>()] = {timeout, action, Clock::now()};
     return 0;
   }
-  if (call == "setInt32") {  // [key, value]: writes the variable, which feeds its watchdog
+  if (call == "setInt32") {  // [key, value]: writing the variable feeds its watchdog (the value is not kept)
     if (!params.is_array() || params.size() != 2 || !params[0].is_string() || !params[1].is_number_integer())
       throw std::invalid_argument("params must be [key, value]");
-    const std::string key = params[0];
-    named_ints[key] = params[1].get<int64_t>();
-    if (const auto w = watchdogs.find(key); w != watchdogs.end()) w->second.fed = Clock::now();
+    if (const auto w = watchdogs.find(params[0].get<std::string>()); w != watchdogs.end()) w->second.fed = Clock::now();
     return 0;
   }
   throw std::out_of_range("method not found: RegisterControl." + call);

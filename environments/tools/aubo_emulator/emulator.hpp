@@ -36,7 +36,7 @@ struct Faults {
   bool stream_stalled = false;           // the state stream sends nothing until stream_stall_until
   Clock::time_point stream_stall_until;  // (time_point::max(): until clear)
   int chatter = -1;                      // 0: "x" lines, 1: answers of a wrong id, written without end to every
-                                         // client that made a robot call, whose requests go unanswered; -1: off
+                                         // client that sent a controller request, which goes unanswered; -1: off
   int stop_code = 0, stop_count = 0;     // stopJoint answers stop_code (the arm goes on) for the next stop_count
 };
 
@@ -71,8 +71,7 @@ struct Emulator {
   bool advance_pending = false;    // an accepted servoJoint whose period is still to simulate (after its answer)
   Arm last_target{};
   Faults f;
-  std::map<std::string, Watchdog> watchdogs;
-  std::map<std::string, int64_t> named_ints;
+  std::map<std::string, Watchdog> watchdogs;  // by the named variable each watches
   FILE *log = nullptr;
   std::mt19937 rng{7};
   std::vector<std::unique_ptr<Client>> clients;
