@@ -3,12 +3,14 @@
 
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "aacher/file_io.hpp"
@@ -93,12 +95,58 @@ TEST(FileIo, WriteAtomicReadBack) {
     aacher::write_file_atomic((dir / "no_such_folder" / "f").string(), "x");
     ADD_FAILURE() << "no error for a missing folder";
   } catch (const std::runtime_error &e) {
-    EXPECT_NE(std::string(e.what()).find("no_such_folder/f.tmp"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("cannot write '" + (dir / "no_such_folder" / "f").string() + "'"),
+              std::string::npos)
+        << e.what();
   }
-  // A rename that fails (the target is a non-empty folder) leaves no tmp file behind.
+  // A rename that fails (the target is a non-empty folder) leaves no temporary file behind.
   fs::create_directories(dir / "taken" / "x");
   EXPECT_THROW(aacher::write_file_atomic((dir / "taken").string(), "x"), std::runtime_error);
-  EXPECT_FALSE(fs::exists(dir / "taken.tmp"));
+  std::vector<std::string> left;
+  for (const auto &e : fs::directory_iterator(dir)) left.push_back(e.path().filename().string());
+  std::sort(left.begin(), left.end());
+  EXPECT_EQ(left, (std::vector<std::string>{"f.bin", "taken"}));
+  fs::remove_all(dir);
+}
+
+// A link or a file planted where the old code put its temporary file (PATH.tmp, a fixed name: in a folder others
+// can write to, a link there redirected the write) is neither followed nor overwritten; and two writers of one
+// file never share a temporary file (with one fixed name, one writer's rename found the file gone).
+TEST(FileIo, WriteAtomicNeverFollowsOrSharesItsTemporaryFile) {
+  const fs::path dir = fs::temp_directory_path() / ("aacher_sdk_file_io_tmp_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string path = (dir / "f").string();
+  aacher::write_file_atomic((dir / "victim").string(), "keep");
+  fs::create_symlink(dir / "victim", path + ".tmp");
+  aacher::write_file_atomic(path, "new");
+  EXPECT_EQ(aacher::read_file(path), "new");
+  EXPECT_EQ(aacher::read_file((dir / "victim").string()), "keep");
+  EXPECT_TRUE(fs::is_symlink(path + ".tmp"));
+  fs::remove(path + ".tmp");
+  aacher::write_file_atomic(path + ".tmp", "another writer's");
+  aacher::write_file_atomic(path, "newer");
+  EXPECT_EQ(aacher::read_file(path), "newer");
+  EXPECT_EQ(aacher::read_file(path + ".tmp"), "another writer's");
+
+  const std::string a(1 << 16, 'a'), b(1 << 16, 'b');
+  std::atomic<int> errors{0};
+  auto writer = [&](const std::string &text) {
+    for (int k = 0; k < 40; ++k) try {
+        aacher::write_file_atomic(path, text);
+      } catch (const std::exception &) {
+        ++errors;
+      }
+  };
+  std::thread t1(writer, a), t2(writer, b);
+  t1.join();
+  t2.join();
+  EXPECT_EQ(errors.load(), 0);
+  const std::string last = aacher::read_file(path);
+  EXPECT_TRUE(last == a || last == b) << last.size() << " bytes";
+  size_t files = 0;
+  for (const auto &e : fs::directory_iterator(dir)) files += e.path().filename().string() != "f" ? 1 : 0;
+  EXPECT_EQ(files, 2u);  // victim and f.tmp: no temporary file left
   fs::remove_all(dir);
 }
 

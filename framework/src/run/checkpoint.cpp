@@ -263,7 +263,9 @@ void clear_checkpoints(const std::string &run_dir) {
   if (!fs::is_directory(dir, ec)) return;
   for (const auto &e : fs::directory_iterator(dir, ec)) {
     const std::string name = e.path().filename().string();
-    if (epoch_of(name) >= 0 || name == "latest" || name == "latest.tmp") fs::remove(e.path(), ec);
+    const bool latest_tmp = name.rfind("latest.", 0) == 0 && name.size() > 4 &&
+                            name.compare(name.size() - 4, 4, ".tmp") == 0;  // write_file_atomic's, left by a kill
+    if (epoch_of(name) >= 0 || name == "latest" || latest_tmp) fs::remove(e.path(), ec);
   }
 }
 

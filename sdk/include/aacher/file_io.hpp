@@ -9,7 +9,9 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
+#include <chrono>
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
@@ -45,17 +47,32 @@ inline std::string read_file(const std::string &path) {
 }
 
 // Replaces `path` with n bytes so that a crash or a kill leaves either the old file or the new one, never a part:
-// writes PATH.tmp, fsyncs it, renames it over PATH, then fsyncs the folder so the rename itself is durable. On an
-// error PATH.tmp is removed and std::runtime_error names the file and the reason.
+// writes a temporary file of a fresh name beside it (PATH.<pid>.<number>.tmp, created with O_CREAT | O_EXCL |
+// O_NOFOLLOW, so a file or link planted there is never followed or overwritten, and two writers never share one),
+// fsyncs it, renames it over PATH, then fsyncs the folder so the rename itself is durable. On an error the
+// temporary file is removed and std::runtime_error names the file and the reason.
 inline void write_file_atomic(const std::string &path, const void *data, size_t n) {
-  const std::string tmp = path + ".tmp";
+  static std::atomic<uint64_t> counter{0};
+  std::string tmp;
+  int fd = -1;
+  for (int attempt = 0; fd < 0; ++attempt) {
+    const uint64_t salt =
+        uint64_t(std::chrono::steady_clock::now().time_since_epoch().count()) * 0x9e3779b97f4a7c15ull +
+        counter.fetch_add(1);
+    char name[48];
+    std::snprintf(name, sizeof name, ".%ld.%016llx.tmp", static_cast<long>(::getpid()),
+                  static_cast<unsigned long long>(salt));
+    tmp = path + name;
+    fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_NOFOLLOW | O_CLOEXEC, 0644);
+    if (fd < 0 && (errno != EEXIST || attempt >= 100))
+      throw std::runtime_error("cannot write '" + path + "': cannot create the temporary file '" + tmp +
+                               "': " + std::strerror(errno));
+  }
   auto fail = [&](const std::string &what) {
     const std::string reason = std::strerror(errno);
     ::unlink(tmp.c_str());
     throw std::runtime_error(what + ": " + reason);
   };
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) throw std::runtime_error("cannot write '" + tmp + "': " + std::strerror(errno));
   const char *p = static_cast<const char *>(data);
   for (size_t done = 0; done < n;) {
     const ssize_t w = ::write(fd, p + done, n - done);

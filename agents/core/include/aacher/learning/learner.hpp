@@ -103,7 +103,7 @@ class Learner {
   Losses take_mean_losses();
   Times take_times();
 
-  // Checkpoints (format in learner_checkpoint.cpp). save() writes path.tmp, fsyncs and renames.
+  // Checkpoints (format in learner_checkpoint.cpp). save() replaces the file atomically (aacher/file_io.hpp).
   void save(const std::string &path, bool with_replay) const;
   // Refuses (std::runtime_error saying which) a file of another agent id, ensemble, network or env shape, or a
   // truncated/corrupted one; the learner is unchanged then.
