@@ -794,6 +794,74 @@ TEST(Hardware, ARunWhoseHardwareKeepsFailingStopsWithItsLastCheckpointIntact) {
   EXPECT_EQ(read_latest(x.run_dir), "epoch_0002");
 }
 
+// A run folder must be one of its own, refused before anything is written: the root of the file system, the
+// home folder, a folder of other files; and a symbolic link for checkpoints/ is never followed (a fresh start
+// deletes the checkpoints it finds there).
+TEST(Train, RefusesARunFolderThatIsNotOneOfItsOwn) {
+  auto listing = [](const fs::path &dir) {
+    std::set<std::string> out;
+    for (const auto &e : fs::directory_iterator(dir)) out.insert(e.path().filename().string());
+    return out;
+  };
+  Experiment x;
+  std::string err;
+  const std::set<std::string> root_before = listing("/");
+  x.run_dir = "/";
+  EXPECT_EQ(capture_stderr([&] { return x.train(); }, err), 2);
+  EXPECT_NE(err.find("run_dir '/': it is the root of the file system"), std::string::npos) << err;
+  const std::set<std::string> root_after = listing("/");
+  for (const char *made : {"config.yaml", "progress.csv", "log.txt", "machine.txt", "checkpoints"})
+    if (!root_before.count(made) && root_after.count(made)) {  // a run written into / (as root): cleaned up
+      ADD_FAILURE() << "/" << made << " was written";
+      fs::remove_all(fs::path("/") / made);
+    }
+
+  const fs::path home = work_dir("home");
+  fs::create_directories(home / "notes");
+  std::ofstream(home / "todo.txt") << "mine\n";
+  const char *old_home = std::getenv("HOME");
+  const std::string saved_home = old_home ? old_home : "";
+  setenv("HOME", home.c_str(), 1);
+  x.run_dir = home.string();
+  EXPECT_EQ(capture_stderr([&] { return x.train(); }, err), 2);
+  if (old_home) setenv("HOME", saved_home.c_str(), 1); else unsetenv("HOME");
+  EXPECT_NE(err.find("it is the home folder"), std::string::npos) << err;
+  EXPECT_EQ(listing(home), (std::set<std::string>{"notes", "todo.txt"}));
+
+  x.run_dir = (home / "notes").string();  // not home, but a folder of other files
+  std::ofstream(home / "notes" / "a.txt") << "mine\n";
+  EXPECT_EQ(capture_stderr([&] { return x.train(); }, err), 2);
+  EXPECT_NE(err.find("it is a folder that holds other files than a run's (a.txt) and no config.yaml"),
+            std::string::npos) << err;
+  EXPECT_EQ(listing(home / "notes"), (std::set<std::string>{"a.txt"}));
+
+  // What a start cut short leaves (log.txt, an empty checkpoints/) and an empty folder are run folders.
+  x.run_dir = work_dir("cut_short");
+  fs::create_directories(fs::path(x.run_dir) / "checkpoints");
+  std::ofstream(fs::path(x.run_dir) / "log.txt") << "started\n";
+  EXPECT_EQ(capture_stderr([&] { return x.train(); }, err), 0) << err;
+  x.run_dir = work_dir("empty");
+  fs::create_directories(x.run_dir);
+  EXPECT_EQ(capture_stderr([&] { return x.train(); }, err), 0) << err;
+
+  // checkpoints/ a link to another run's: refused, and that run's checkpoints stay.
+  Experiment other;
+  other.run_dir = work_dir("other");
+  ASSERT_EQ(other.train(), 0);
+  std::map<std::string, std::string> kept;  // every file of the other run's checkpoints, with its bytes
+  for (const auto &e : fs::directory_iterator(checkpoints_dir(other.run_dir)))
+    kept[e.path().filename().string()] = aacher::read_file(e.path().string());
+  x.run_dir = work_dir("linked");
+  fs::create_directories(x.run_dir);
+  fs::create_directory_symlink(checkpoints_dir(other.run_dir), checkpoints_dir(x.run_dir));
+  EXPECT_EQ(capture_stderr([&] { return x.train(); }, err), 2);
+  EXPECT_NE(err.find("its checkpoints/ is a symbolic link, which aacher never follows"), std::string::npos) << err;
+  std::map<std::string, std::string> now;
+  for (const auto &e : fs::directory_iterator(checkpoints_dir(other.run_dir)))
+    now[e.path().filename().string()] = aacher::read_file(e.path().string());
+  EXPECT_TRUE(now == kept) << "the other run's checkpoints were changed";
+}
+
 TEST(Eval, RunsTestEpisodesFromACheckpoint) {
   Experiment x;
   x.run_dir = work_dir("run");

@@ -96,6 +96,7 @@ int cmd_train(const RunOptions &o) {
   ph.load_all(default_search_path());
   const ResolvedConfig rc = load_config(path, sets, ph, schema);
   log_debug("resolved config:\n" + rc.yaml);
+  check_run_dir(rc.run_dir);  // before it is read: a folder of other files, or a link for checkpoints/, is refused
   // A fresh start deletes the folder's checkpoints: never those of a run that --resume could still continue.
   if (o.resume.empty() && !o.overwrite && run_state(rc.run_dir) == RunState::resume) {
     const RunEpochs e = run_epochs(rc.run_dir);

@@ -42,6 +42,11 @@ struct ExperimentInputs {
   bool profile = false;               // train --profile: print the seconds per phase at the end
 };
 
+// A run folder must be one of its own: refuses (ConfigError) the file system's root, the home folder, a folder
+// whose checkpoints/ is a symbolic link, and an existing folder without a config.yaml that holds other files
+// than a run's (README, "Run folders"). An empty folder, a missing one or a run folder is accepted.
+void check_run_dir(const std::string &run_dir);
+
 // `aacher train`: runs the whole experiment (or continues it when resume is true: run_dir holds an earlier
 // run; continue from its last complete epoch). Returns the process exit code; errors are logged.
 int run_train(const ExperimentInputs &in, bool resume);

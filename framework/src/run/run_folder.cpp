@@ -1,4 +1,5 @@
 #include <algorithm>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -8,6 +9,7 @@
 #include <thread>
 
 #include "aacher/file_io.hpp"
+#include "common/config_error.hpp"
 #include "common/log.hpp"
 #include "run/checkpoint.hpp"
 #include "run/train.hpp"
@@ -162,10 +164,49 @@ void log_plan(const TrainRun &run) {
            "'");
 }
 
+// What aacher itself puts in a run folder (and the sweep's stdout.log): a folder holding only these, or nothing,
+// is a run folder or the remains of a start that was cut short.
+bool is_run_file(const std::string &name) {
+  for (const char *own : {"config.yaml", "progress.csv", "log.txt", "machine.txt", "checkpoints", "stdout.log",
+                          "hardware_eval.csv"})
+    if (name == own) return true;
+  return name.size() > 4 && name.compare(name.size() - 4, 4, ".tmp") == 0;  // write_file_atomic's, left by a kill
+}
+
 }  // namespace
 
+void check_run_dir(const std::string &run_dir) {
+  if (run_dir.empty()) throw ConfigError("run_dir is empty");
+  std::error_code ec;
+  const fs::path real = fs::weakly_canonical(fs::absolute(run_dir, ec), ec);
+  auto refuse = [&](const std::string &why) {
+    throw ConfigError("run_dir '" + run_dir + "'" + (real.string() != run_dir ? " (" + real.string() + ")" : "") +
+                      ": " + why + "; name a folder of its own for the run, e.g. runs/NAME");
+  };
+  if (real == real.root_path()) refuse("it is the root of the file system");
+  if (const char *home = std::getenv("HOME"); home && *home && fs::equivalent(real, fs::path(home), ec))
+    refuse("it is the home folder");
+  const fs::path checkpoints = real / "checkpoints";
+  if (fs::is_symlink(checkpoints, ec))
+    refuse("its checkpoints/ is a symbolic link, which aacher never follows (it deletes and replaces files in "
+           "checkpoints/): make it a folder");
+  if (!fs::is_directory(real, ec)) return;  // created as a run folder
+  if (fs::exists(real / "config.yaml", ec)) return;
+  std::vector<std::string> others;
+  for (const auto &e : fs::directory_iterator(real, ec)) {
+    const std::string name = e.path().filename().string();
+    if (!is_run_file(name)) others.push_back(name);
+  }
+  if (others.empty()) return;
+  std::sort(others.begin(), others.end());
+  if (others.size() > 3) others.resize(3), others.push_back("...");
+  std::string list;
+  for (const std::string &o : others) list += (list.empty() ? "" : ", ") + o;
+  refuse("it is a folder that holds other files than a run's (" + list + ") and no config.yaml");
+}
+
 void open_run(TrainRun &run, bool resume) {
-  if (run.run_dir.empty()) throw std::runtime_error("no run_dir given");
+  check_run_dir(run.run_dir);  // before anything is written
   const std::string csv_path = (fs::path(run.run_dir) / "progress.csv").string();
   if (resume && !fs::is_directory(run.run_dir))
     throw std::runtime_error("--resume: run folder '" + run.run_dir + "' does not exist");

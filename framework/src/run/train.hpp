@@ -49,7 +49,7 @@ struct TrainRun {
 // The sync check's view of the run (workers.hpp).
 SyncProbe sync_probe(TrainRun &run);
 
-// Prepares the run folder and the session: a fresh start (config.yaml, an empty progress.csv, no checkpoints) or,
+// Prepares the run folder and the session, after check_run_dir(): a fresh start (config.yaml, an empty progress.csv, no checkpoints) or,
 // with `resume` and a complete checkpoint, the agent, counters and progress.csv rows of its epoch. Logs the plan.
 void open_run(TrainRun &run, bool resume);
 
