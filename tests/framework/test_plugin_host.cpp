@@ -2,6 +2,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -164,6 +167,50 @@ TEST(PluginHost, PluginPathEnvironmentComesFirst) {
   const DescriptorRef *r = ph.find("TestGoal");
   ASSERT_NE(r, nullptr);
   EXPECT_THAT(r->library->path, HasSubstr("copied_good.so"));
+}
+
+// A plugin runs with the host's rights: a plugin file, or a folder above it, that others than its owner and root
+// can change is refused with a warning naming it and its mode, as ssh refuses a loose key file. A folder with the
+// sticky bit (as /tmp) is fine. The tests run as root, so chown can give the file to another user.
+TEST(PluginHost, RefusesPluginsOthersCanChange) {
+  const fs::path dir = fs::path(FW_TMP_DIR) / "loose_plugins", folder = dir / "folder", file = folder / "good.so";
+  fs::remove_all(dir);
+  fs::create_directories(folder);
+  ASSERT_EQ(::chmod(dir.c_str(), 0755), 0);
+  ASSERT_EQ(::chmod(folder.c_str(), 0755), 0);
+  fs::copy_file(FW_GOOD, file);
+  const std::string f = file.string(), d = folder.string();
+  auto refusal = [&](mode_t file_mode, mode_t folder_mode) {
+    EXPECT_EQ(::chmod(file.c_str(), file_mode), 0);
+    EXPECT_EQ(::chmod(folder.c_str(), folder_mode), 0);
+    PluginHost ph;
+    const Library &lib = ph.load_file(file.string());
+    return lib.loaded ? std::string("(loaded)") : lib.reason;
+  };
+  EXPECT_EQ(refusal(0755, 0755), "(loaded)");
+  EXPECT_EQ(refusal(0700, 01777), "(loaded)");  // sticky: others cannot replace the file
+  EXPECT_THAT(refusal(0775, 0755), HasSubstr("'" + f + "' is writable by its group (mode 0775"));
+  EXPECT_THAT(refusal(0757, 0755), HasSubstr("'" + f + "' is writable by everyone (mode 0757"));
+  EXPECT_THAT(refusal(0755, 0777), HasSubstr("'" + d + "' is writable by everyone (mode 0777"));
+  EXPECT_THAT(refusal(0755, 0770),
+              HasSubstr("a plugin runs with this process's rights, so aacher loads none from a file or folder that "
+                        "others than its owner and root can change"));
+  if (::geteuid() == 0) {
+    ASSERT_EQ(::chown(file.c_str(), 4242, 4242), 0);
+    EXPECT_THAT(refusal(0755, 0755), HasSubstr("'" + f + "' is owned by uid 4242 (mode 0755)"));
+    ASSERT_EQ(::chown(file.c_str(), 0, 0), 0);
+  }
+  // Found by a scan of the folder: the warning names the file and why.
+  ASSERT_EQ(::chmod(file.c_str(), 0666), 0);
+  testing::internal::CaptureStderr();
+  {
+    PluginHost ph;
+    ph.load_all({folder.string()});
+    EXPECT_EQ(ph.find("TestGoal"), nullptr);
+  }
+  const std::string log = testing::internal::GetCapturedStderr();
+  EXPECT_THAT(log, HasSubstr("plugin " + f + " refused: '" + f + "' is writable by everyone (mode 0666"));
+  fs::remove_all(dir);
 }
 
 TEST(PluginHost, CheckDescriptorCatchesEachFault) {

@@ -1,6 +1,8 @@
 #include "plugins/plugin_host.hpp"
 
 #include <dlfcn.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
@@ -136,6 +138,48 @@ void release(void *handle, const aacher_entry &entry) {
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------------------------
+// Permissions
+
+namespace {
+
+std::string octal_mode(mode_t m) { return fmt::format("{:04o}", unsigned(m & 07777)); }
+
+// Why `p` (a file or folder on a plugin's path) could be changed by others than root and this process's user, or
+// "". A folder with the sticky bit (/tmp) may be writable by all: its entries stay their owners'.
+std::string loose(const fs::path &p) {
+  struct stat st {};
+  if (::stat(p.c_str(), &st) != 0) return "";  // what does not exist is dlopen's to report
+  const uid_t me = ::geteuid();
+  if (st.st_uid != 0 && st.st_uid != me)
+    return "'" + p.string() + "' is owned by uid " + std::to_string(st.st_uid) + " (mode " + octal_mode(st.st_mode) +
+           "), neither root nor this user (uid " + std::to_string(me) + ")";
+  const bool sticky_folder = S_ISDIR(st.st_mode) && (st.st_mode & S_ISVTX);
+  if ((st.st_mode & (S_IWGRP | S_IWOTH)) && !sticky_folder)
+    return "'" + p.string() + "' is writable by " + ((st.st_mode & S_IWOTH) ? "everyone" : "its group") + " (mode " +
+           octal_mode(st.st_mode) + ", owner uid " + std::to_string(st.st_uid) + ")";
+  return "";
+}
+
+// A plugin runs with this process's rights, so, as ssh with a loose key file, the host refuses one that others
+// could have changed: the file, and every folder above it (as named and as resolved), must be owned by root or
+// this user and writable by its owner alone.
+std::string unsafe_permissions(const fs::path &abs, const fs::path &real) {
+  std::vector<fs::path> paths = {real};
+  for (const fs::path &start : {real, abs})
+    for (fs::path d = start.parent_path(); !d.empty(); d = d.parent_path()) {
+      paths.push_back(d);
+      if (d == d.root_path()) break;
+    }
+  for (const fs::path &p : paths)
+    if (std::string why = loose(p); !why.empty())
+      return why + "; a plugin runs with this process's rights, so aacher loads none from a file or folder that "
+                   "others than its owner and root can change (chmod go-w, or chown, makes it safe)";
+  return "";
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------------------------
 // Loading
 
 PluginHost::PluginHost() = default;
@@ -165,6 +209,8 @@ const Library &PluginHost::load_file(const std::string &path) {
   lib.real_path = key;
   if (ec) {
     lib.reason = "no such file";
+  } else if (std::string why = unsafe_permissions(abs, real); !why.empty()) {
+    lib.reason = why;
   } else {
     open(lib);
   }
