@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "aacher/file_io.hpp"
 #include "aacher/learning/adam.hpp"
 #include "aacher/learning/learner.hpp"
 #include "aacher/learning/mlp.hpp"
@@ -675,7 +676,7 @@ TEST(Checkpoint, KeepsTheTerminalFlags) {
 }
 
 // The replay's serialised form changed with the terminal flags (format version 2): a file of version 1 (or any
-// other) is refused, saying which versions.
+// other than 2 and 3) is refused, saying which versions.
 TEST(Checkpoint, RefusesOtherFormatVersions) {
   point_task::Reward reward;
   const std::string path = temp_path("version.ckpt");
@@ -686,8 +687,8 @@ TEST(Checkpoint, RefusesOtherFormatVersions) {
   in.close();
   uint32_t version = 0;
   std::memcpy(&version, bytes.data() + 8, 4);
-  EXPECT_EQ(version, 2u);
-  for (uint32_t other : {1u, 3u}) {
+  EXPECT_EQ(version, 3u);
+  for (uint32_t other : {1u, 4u}) {
     std::memcpy(bytes.data() + 8, &other, 4);
     std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
     try {
@@ -695,11 +696,75 @@ TEST(Checkpoint, RefusesOtherFormatVersions) {
       ADD_FAILURE() << "loaded a file of format version " << other;
     } catch (const std::runtime_error &e) {
       EXPECT_NE(std::string(e.what()).find("refused: format version " + std::to_string(other) +
-                                           ", this agent reads version 2 only"),
+                                           ", this agent reads versions 2 to 3 only"),
                 std::string::npos)
           << e.what();
     }
   }
+  std::filesystem::remove(path);
+}
+
+// Every setting that scales what the networks see or output is in the file (format version 3), and a learner with
+// another value refuses it naming both: a policy trained with max_u 1.5 would otherwise act 1.7/1.5 times as large
+// under max_u 1.7. A version 2 file, which has none of them, still loads.
+TEST(Checkpoint, RefusesOtherScalesAndReadsVersionTwo) {
+  point_task::Reward reward;
+  const std::string path = temp_path("scales.ckpt");
+  const LearnerConfig cfg = small_config(1, 1);
+  Learner a("aacher", cfg, point_env(10), &reward.table, 1);
+  store(a, random_episodes(3, 10, 2, false));
+  a.train(2);
+  a.save(path, false);
+  auto refusal = [&](const LearnerConfig &c, const EnvShape &e) {
+    Learner other("aacher", c, e, &reward.table, 2);
+    try {
+      other.load(path);
+    } catch (const std::runtime_error &err) {
+      return std::string(err.what());
+    }
+    return std::string("(loaded)");
+  };
+  auto with = [&](float LearnerConfig::*field, float value) {
+    LearnerConfig c = cfg;
+    c.*field = value;
+    return refusal(c, point_env(10));
+  };
+  auto expect_has = [](const std::string &text, const std::string &part) {
+    EXPECT_NE(text.find(part), std::string::npos) << text;
+  };
+  expect_has(with(&LearnerConfig::max_u, 1.7f), "refused: it was trained with max_u 1.5, this agent has max_u 1.7");
+  expect_has(with(&LearnerConfig::clip_obs, 100.0f), "trained with clip_obs 200, this agent has clip_obs 100");
+  expect_has(with(&LearnerConfig::norm_eps, 0.001f), "trained with norm_eps 0.01, this agent has norm_eps 0.001");
+  expect_has(with(&LearnerConfig::norm_clip, 3.0f), "trained with norm_clip 5, this agent has norm_clip 3");
+  EnvShape wide = point_env(10);
+  wide.action_low = {-1.7f, -1.0f};
+  wide.action_high = {1.7f, 1.0f};
+  expect_has(refusal(cfg, wide), "trained on actions in [-1..1, -1..1], this env's are in [-1.7..1.7, -1..1]");
+  EXPECT_EQ(refusal(cfg, point_env(10)), "(loaded)");
+
+  // The same file as version 2 wrote it: without the scales block, which sits after the flags field.
+  std::ifstream in(path, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  in.close();
+  const size_t header = 8 + 4 + 8 + (8 + 6) + 3 * 4 + (8 + 2 * 4) + 4 * 4 + (8 + 9) + 4;  // "aacher", {8, 8}, "PointTest"
+  const size_t scales = 4 * 4 + 2 * (8 + 2 * 4);
+  float max_u = 0;
+  std::memcpy(&max_u, bytes.data() + header, 4);
+  ASSERT_EQ(max_u, 1.5f) << "the scales block is not where this test expects it";
+  std::string v2 = bytes.substr(0, header) + bytes.substr(header + scales, bytes.size() - 8 - header - scales);
+  const uint32_t two = 2;
+  const uint64_t size = v2.size() + 8;
+  std::memcpy(v2.data() + 8, &two, 4);
+  std::memcpy(v2.data() + 12, &size, 8);
+  const uint64_t sum = aacher::fnv1a64(v2.data(), v2.size());
+  v2.append(reinterpret_cast<const char *>(&sum), 8);
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << v2;
+  LearnerConfig other = cfg;
+  other.max_u = 1.7f;  // unchecked: the file does not say
+  Learner b("aacher", other, point_env(10), &reward.table, 3);
+  b.load(path);
+  EXPECT_EQ(b.actor_params(), a.actor_params());
+  EXPECT_EQ(b.obs_stats().sumsq, a.obs_stats().sumsq);
   std::filesystem::remove(path);
 }
 

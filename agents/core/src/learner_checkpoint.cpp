@@ -6,6 +6,7 @@
 #include <cstring>
 #include <functional>
 #include <stdexcept>
+#include <tuple>
 
 #include "aacher/file_io.hpp"
 #include "aacher/learning/learner.hpp"
@@ -23,22 +24,26 @@ std::string ensemble_name(uint32_t a, uint32_t c) {
 
 }  // namespace
 
-// Format version 2, native little-endian:
+// Format version 3, native little-endian:
 //   "AACHERCK" (8 bytes) | u32 version | u64 file size
 //   header: string agent_id | u32 actors | u32 critics | u32 layernorm | u32[] hidden | u32 obs_dim |
 //           u32 goal_dim | u32 action_dim | u32 max_episode_steps | string env_id | u32 flags (1 = replay)
+//   scales: f32 max_u | f32 clip_obs | f32 norm_eps | f32 norm_clip | f32[] action_low | f32[] action_high
 //   payload: f32[] actor, critic, target actor, target critic params | f32[] actor adam m, v | u64 step |
 //            f32[] critic adam m, v | u64 step | obs normaliser f64[] sum, sumsq, f64 count | goal normaliser
 //            likewise | u64[4] x 3 rng states (init, explore, replay) | u64 updates | [replay block]
 //   replay block: u32 capacity | u32 stored | u32 next | u64 transitions | u32[] steps | u8[] terminal |
 //                 per stored episode f32[] obs, achieved goal, desired goal, actions
 //   u64 FNV-1a of every byte before it.
-// Version 2 added the replay's terminal flags; a file of any other version is refused.
+// Version 2 added the replay's terminal flags, version 3 the scales: every setting that scales what the networks
+// see or output, so a policy never plays with other scales than it learned with. A version 2 file (no scales) is
+// read, its scales unchecked; a file of any other version is refused.
 // Arrays are u64 count + values; strings are u64 length + bytes.
 
 namespace {
 constexpr char kMagic[8] = {'A', 'A', 'C', 'H', 'E', 'R', 'C', 'K'};
-constexpr uint32_t kVersion = 2;
+constexpr uint32_t kVersion = 3;
+constexpr uint32_t kOldestVersion = 2;  // read without the scales
 
 }  // namespace
 
@@ -59,6 +64,9 @@ void Learner::save(const std::string &path, bool with_replay) const {
   bytes::put<uint32_t>(out, env_.max_episode_steps);
   bytes::put_string(out, env_.env_id);
   bytes::put<uint32_t>(out, with_replay ? 1u : 0u);
+  for (float v : {cfg_.max_u, cfg_.clip_obs, cfg_.norm_eps, cfg_.norm_clip}) bytes::put<float>(out, v);
+  bytes::put_array(out, env_.action_low.data(), env_.action_low.size());
+  bytes::put_array(out, env_.action_high.data(), env_.action_high.size());
   for (const auto *v : {&actor_p_, &critic_p_, &actor_tp_, &critic_tp_}) bytes::put_array(out, v->data(), v->size());
   for (const Adam *a : {&actor_adam_, &critic_adam_}) {
     bytes::put_array(out, a->m.data(), a->m.size());
@@ -82,22 +90,28 @@ void Learner::save(const std::string &path, bool with_replay) const {
 
 namespace {
 
-// What the header says: the agent, network and env shape the file was written for.
+// What the header says: the agent, network, env shape and (from version 3 on) the scales the file was written for.
 struct Header {
+  uint32_t version = 0;
   std::string agent_id, env_id;
   uint32_t actors = 0, critics = 0, obs = 0, goal = 0, action = 0, steps = 0;
   bool layernorm = false, with_replay = false;
   std::vector<uint32_t> hidden;
+  float max_u = 0, clip_obs = 0, norm_eps = 0, norm_clip = 0;
+  std::vector<float> action_low, action_high;
 };
 
-// Checks magic, version, size and checksum; returns a reader over the fields (the checksum excluded).
-bytes::Reader open_checked(const std::vector<uint8_t> &data, const std::function<void(const std::string &)> &refuse) {
+// Checks magic, version, size and checksum; returns a reader over the fields (the checksum excluded), `version`
+// set.
+bytes::Reader open_checked(const std::vector<uint8_t> &data, const std::function<void(const std::string &)> &refuse,
+                           uint32_t &version) {
   if (data.size() < 8 || std::memcmp(data.data(), kMagic, 8) != 0)
     refuse(data.size() < 8 ? "file is truncated" : "not an AACHER agent checkpoint (bad magic)");
   bytes::Reader r{data.data(), data.size(), 8};
-  const uint32_t version = r.get<uint32_t>();
-  if (version != kVersion)
-    refuse("format version " + std::to_string(version) + ", this agent reads version " + std::to_string(kVersion) +
+  version = r.get<uint32_t>();
+  if (version < kOldestVersion || version > kVersion)
+    refuse("format version " + std::to_string(version) + ", this agent reads versions " +
+           std::to_string(kOldestVersion) + " to " + std::to_string(kVersion) +
            " only (the file comes from another build of the agent: load it with that build, or train again)");
   const uint64_t total = r.get<uint64_t>();
   if (data.size() < total)
@@ -111,8 +125,9 @@ bytes::Reader open_checked(const std::vector<uint8_t> &data, const std::function
   return r;
 }
 
-Header read_header(bytes::Reader &r) {
+Header read_header(bytes::Reader &r, uint32_t version) {
   Header h;
+  h.version = version;
   h.agent_id = r.get_string();
   h.actors = r.get<uint32_t>();
   h.critics = r.get<uint32_t>();
@@ -124,7 +139,40 @@ Header read_header(bytes::Reader &r) {
   h.steps = r.get<uint32_t>();
   h.env_id = r.get_string();
   h.with_replay = r.get<uint32_t>() & 1u;
+  if (version >= 3) {
+    for (float *v : {&h.max_u, &h.clip_obs, &h.norm_eps, &h.norm_clip}) *v = r.get<float>();
+    h.action_low = r.get_array<float>(h.action);
+    h.action_high = r.get_array<float>(h.action);
+  }
   return h;
+}
+
+std::string number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+std::string box(const std::vector<float> &low, const std::vector<float> &high) {
+  std::string out;
+  for (size_t k = 0; k < low.size(); ++k) out += (k ? ", " : "") + number(low[k]) + ".." + number(high[k]);
+  return "[" + out + "]";
+}
+
+// The scales the networks were trained with must be this learner's: the same observations, normalised and
+// clipped alike, and actions of the same size. Each difference is named with both values.
+void check_scales(const Header &h, const LearnerConfig &cfg, const EnvShape &env,
+                  const std::function<void(const std::string &)> &refuse) {
+  if (h.version < 3) return;  // written before the scales were recorded
+  for (auto [name, there, here] : {std::tuple{"max_u", h.max_u, cfg.max_u}, {"clip_obs", h.clip_obs, cfg.clip_obs},
+                                   {"norm_eps", h.norm_eps, cfg.norm_eps}, {"norm_clip", h.norm_clip, cfg.norm_clip}})
+    if (there != here)
+      refuse(std::string("it was trained with ") + name + " " + number(there) + ", this agent has " + name + " " +
+             number(here) + " (a setting that scales what the networks see or output must be the one they learned "
+             "with)");
+  if (h.action_low != env.action_low || h.action_high != env.action_high)
+    refuse("it was trained on actions in " + box(h.action_low, h.action_high) + ", this env's are in " +
+           box(env.action_low, env.action_high) + " (the env's action bounds clip the policy's output)");
 }
 
 }  // namespace
@@ -134,8 +182,9 @@ void Learner::load(const std::string &path) {
   const std::vector<uint8_t> data(file.begin(), file.end());
   auto refuse = [&](const std::string &why) { throw std::runtime_error("checkpoint '" + path + "' refused: " + why); };
   try {
-    bytes::Reader r = open_checked(data, refuse);
-    const Header h = read_header(r);
+    uint32_t version = 0;
+    bytes::Reader r = open_checked(data, refuse, version);
+    const Header h = read_header(r, version);
     if (h.agent_id != agent_id_) refuse("it was written by agent '" + h.agent_id + "', this agent is '" + agent_id_ + "'");
     if (h.actors != cfg_.actors || h.critics != cfg_.critics)
       refuse("ensemble size " + ensemble_name(h.actors, h.critics) + ", this agent is " +
@@ -147,6 +196,7 @@ void Learner::load(const std::string &path) {
              std::to_string(env_.goal_dim) + " action " + std::to_string(env_.action_dim));
     if (h.env_id != env_.env_id)
       refuse("it was trained on env '" + h.env_id + "', this agent is set up for '" + env_.env_id + "'");
+    check_scales(h, cfg_, env_, refuse);
     if (h.with_replay && h.steps != env_.max_episode_steps)
       refuse("its replay buffer holds episodes of " + std::to_string(h.steps) + " steps, this env has " +
              std::to_string(env_.max_episode_steps));

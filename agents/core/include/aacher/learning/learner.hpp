@@ -105,8 +105,9 @@ class Learner {
 
   // Checkpoints (format in learner_checkpoint.cpp). save() replaces the file atomically (aacher/file_io.hpp).
   void save(const std::string &path, bool with_replay) const;
-  // Refuses (std::runtime_error saying which) a file of another agent id, ensemble, network or env shape, or a
-  // truncated/corrupted one; the learner is unchanged then.
+  // Refuses (std::runtime_error saying which) a file of another agent id, ensemble, network or env shape, of other
+  // scales (max_u, clip_obs, norm_eps, norm_clip, action bounds), or a truncated/corrupted one; the learner is
+  // unchanged then.
   void load(const std::string &path);
 
   // Parameters and gradients as flat arrays: actors member after member, critics likewise.
