@@ -24,6 +24,7 @@ set(AACHER_HOST_SOURCES
   src/config/config.cpp
   src/run/train_config.cpp
   src/run/rollout.cpp
+  src/run/interrupt.cpp
   src/run/workers.cpp
   src/run/session.cpp
   src/run/test_episodes.cpp

@@ -24,6 +24,11 @@ if(TARGET aubo_bridge AND TARGET aubo_emulator)
              COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/eval_on_bridge.sh $<TARGET_FILE:aubo_emulator>
                      $<TARGET_FILE:aacher> ${PROJECT_SOURCE_DIR}/configs/aubo_bridge_eval.yaml)
     set_tests_properties(bridge.train_and_eval_on_emulator PROPERTIES TIMEOUT 120)
+    add_test(NAME bridge.sigterm_stops_the_arm
+             COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sigterm_on_bridge.sh $<TARGET_FILE:aubo_emulator>
+                     $<TARGET_FILE:aacher> ${PROJECT_SOURCE_DIR}/configs/aubo_bridge_eval.yaml
+                     $<IF:$<BOOL:${AACHER_SANITIZE}>,3,1>)
+    set_tests_properties(bridge.sigterm_stops_the_arm PROPERTIES TIMEOUT 120)
     # The config's hardware section (Simbody + the bridge on the emulator) and sim checkpoints on the bridge;
     # they need simbody_aubo and the agent plugins in <build>/plugins.
     if(TARGET simbody_aubo)

@@ -924,6 +924,39 @@ int wait_exit(pid_t pid) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
 }
 
+// How the process ended within `seconds` ("exit 143", "killed by signal 15"), or "still running" (then killed).
+std::string wait_ending(pid_t pid, double seconds) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  int status = 0;
+  while (waitpid(pid, &status, WNOHANG) == 0) {
+    if (std::chrono::steady_clock::now() > deadline) {
+      kill(pid, SIGKILL);
+      waitpid(pid, &status, 0);
+      return "still running";
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return WIFEXITED(status) ? "exit " + std::to_string(WEXITSTATUS(status))
+                           : "killed by signal " + std::to_string(WTERMSIG(status));
+}
+
+// Waits until progress.csv in `run` has `rows` rows (at most 30 s).
+void wait_for_rows(const std::string &run, size_t rows) {
+  const std::string csv = (fs::path(run) / "progress.csv").string();
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (fs::exists(csv) && read_csv(csv).rows.size() >= rows) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+}
+
+size_t lines_of(const std::string &path) {
+  std::ifstream f(path);
+  size_t n = 0;
+  for (std::string line; std::getline(f, line);) ++n;
+  return n;
+}
+
 // The SIGKILL tests' run, written to <dir>/exp.yaml (its path returned): ExpPoint sleeping step_delay_us per step,
 // ExpLinear 5 ms per batch, 5 epochs of 4 cycles x 2 episodes and 4 batches, 2 test episodes.
 std::string write_sigkill_config(const std::string &dir, int seed, int step_delay_us) {
@@ -1023,6 +1056,89 @@ TEST(Cli, SigkillMidEpochThenResumeGivesTheSameCsv) {
   ASSERT_GT(pid, 0);
   EXPECT_EQ(wait_exit(pid), 0) << log_text();
   EXPECT_NE(log_text().find("test/success_rate "), std::string::npos);
+#endif
+}
+
+// SIGTERM mid-epoch: every env is destroyed (a hardware env's destroy stops its arm), the process exits with
+// 128 + 15 on its own, the run folder holds the last complete epoch (its progress.csv rows and checkpoint agree)
+// and `--resume` ends as an uninterrupted run.
+TEST(Cli, SigtermMidEpochStopsTheEnvsAndLeavesAResumableRun) {
+#ifndef EXP_AACHER_BIN
+  GTEST_SKIP() << "the aacher binary is not built in this tree";
+#else
+  const std::string dir = work_dir("cli");
+  const std::string config = write_sigkill_config(dir, 5, 2000);
+  const std::string destroyed = (fs::path(dir) / "destroyed").string();
+  const std::string whole = (fs::path(dir) / "whole").string(), stopped = (fs::path(dir) / "stopped").string();
+  const std::string log = (fs::path(dir) / "aacher.log").string();
+  auto log_text = [&] { return aacher::read_file(log); };
+  pid_t pid = spawn_aacher({"train", config, "--run-dir", whole}, log);
+  ASSERT_GT(pid, 0);
+  ASSERT_EQ(wait_exit(pid), 0) << log_text();
+
+  pid = spawn_aacher({"train", config, "--run-dir", stopped, "--set", "env.destroy_log=" + destroyed}, log);
+  ASSERT_GT(pid, 0);
+  wait_for_rows(stopped, 2);
+  std::this_thread::sleep_for(std::chrono::milliseconds(120));
+  kill(pid, SIGTERM);
+  ASSERT_EQ(wait_ending(pid, 20), "exit 143") << log_text();
+  EXPECT_EQ(lines_of(destroyed), 2u) << "both env instances destroyed";
+  EXPECT_NE(log_text().find("train: stopped by SIGTERM (exit status 143)"), std::string::npos) << log_text();
+  EXPECT_NE(log_text().find("train: stopped before its end; its last checkpoint '"), std::string::npos) << log_text();
+  const size_t rows = progress_of(stopped).rows.size();
+  ASSERT_GE(rows, 2u);
+  ASSERT_LT(rows, 5u) << "the run finished before the signal";
+  EXPECT_EQ(read_latest(stopped), checkpoint_stem(int64_t(rows) - 1));  // the CSV and the checkpoint agree
+
+  pid = spawn_aacher({"train", "--resume", stopped}, log);
+  ASSERT_GT(pid, 0);
+  ASSERT_EQ(wait_exit(pid), 0) << log_text();
+  EXPECT_EQ(reproducible(progress_of(stopped)), reproducible(progress_of(whole))) << log_text();
+#endif
+}
+
+// A step that blocks (a robot that does not answer) ends when SIGTERM comes: the host interrupts the env through
+// its aacher.interrupt/1 extension. A second signal exits at once, even while an env's destroy still takes its
+// time.
+TEST(Cli, SigtermEndsABlockedStepAndASecondSignalExitsAtOnce) {
+#ifndef EXP_AACHER_BIN
+  GTEST_SKIP() << "the aacher binary is not built in this tree";
+#else
+  const std::string dir = work_dir("cli");
+  const std::string config = write_sigkill_config(dir, 5, 0);
+  const std::string destroyed = (fs::path(dir) / "destroyed").string();
+  const std::string log = (fs::path(dir) / "aacher.log").string();
+  auto log_text = [&] { return aacher::read_file(log); };
+  // Instance 0 steps 60 times an epoch (4 cycles and one test episode of 12 steps): its step 70, in epoch 2, blocks
+  // for up to 60 s unless interrupted.
+  const std::string blocked = (fs::path(dir) / "blocked").string();
+  pid_t pid = spawn_aacher(
+      {"train", config, "--run-dir", blocked, "--set", "env.block_step=70", "--set", "env.destroy_log=" + destroyed},
+      log);
+  ASSERT_GT(pid, 0);
+  wait_for_rows(blocked, 1);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const auto t0 = std::chrono::steady_clock::now();
+  kill(pid, SIGTERM);
+  ASSERT_EQ(wait_ending(pid, 20), "exit 143") << log_text();
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 5.0);
+  EXPECT_EQ(lines_of(destroyed), 2u);
+
+  // The first SIGTERM during the run, the second while the envs' destroy sleeps (a slow hardware stop).
+  fs::remove(destroyed);
+  pid = spawn_aacher({"train", config, "--run-dir", (fs::path(dir) / "twice").string(), "--set",
+                      "env.destroy_delay_ms=30000", "--set", "env.destroy_log=" + destroyed},
+                     log);
+  ASSERT_GT(pid, 0);
+  wait_for_rows((fs::path(dir) / "twice").string(), 1);
+  kill(pid, SIGTERM);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const auto t1 = std::chrono::steady_clock::now();
+  kill(pid, SIGTERM);
+  EXPECT_EQ(wait_ending(pid, 20), "exit 143") << log_text();
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count(), 2.0);
+  EXPECT_FALSE(fs::exists(destroyed)) << "the second signal did not wait for destroy()";
+  EXPECT_NE(log_text().find("aacher: a second signal: exiting at once"), std::string::npos) << log_text();
 #endif
 }
 

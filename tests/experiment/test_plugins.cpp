@@ -1,15 +1,19 @@
 // Small plugins for the experiment-loop tests (built with aacher_add_plugin, kept out of <build>/plugins):
 //   ExpPoint   a goal env: a point in the plane moved by the action towards a goal; seeded, sparse reward
 //   ExpPlain   the same point without the goal extension (the host must refuse it)
+//              Settings make it fail, block a step until interrupted
+//              (AACHER_INTERRUPT_EXTENSION), or take its time in destroy(), as a hardware env may.
 //   ExpLinear  a tiny learning agent: it fits a linear model D of the goal displacement per action (SGD on
 //              transitions drawn from its replay with its own RNG) and acts with a = clip(k D^T (g - ag)) plus
 //              Gaussian noise when exploring. Its whole state (D, RNG, loss sums, replay) is saved and loaded,
 //              so save/load/resume are exercised for real.
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdio>
 #include <fstream>
 #include <iterator>
+#include <mutex>
 #include <random>
 #include <sstream>
 #include <thread>
@@ -50,7 +54,9 @@ class Point : public aacher::sdk::GoalEnv {
   Point(const aacher::sdk::Settings &s)
       : terminate_(s.get_bool("terminate_at_success")), delay_us_(s.get_int("step_delay_us")),
         spin_us_(s.get_int("step_spin_us")), fail_from_(s.get_int("fail_resets_from")),
-        fail_count_(s.get_int("fail_resets")), fail_step_(s.get_int("fail_step")) {
+        fail_count_(s.get_int("fail_resets")), fail_step_(s.get_int("fail_step")),
+        block_step_(s.get_int("block_step")),
+        destroy_delay_ms_(s.get_int("destroy_delay_ms")), destroy_log_(s.get_string("destroy_log")) {
     specs_[0] = {"observation", AACHER_DTYPE_F32, 1, {kDim}, nullptr, nullptr};
     specs_[1] = {"achieved_goal", AACHER_DTYPE_F32, 1, {kDim}, nullptr, nullptr};
     specs_[2] = {"desired_goal", AACHER_DTYPE_F32, 1, {kDim}, nullptr, nullptr};
@@ -59,9 +65,19 @@ class Point : public aacher::sdk::GoalEnv {
     spec_.action = {"action", AACHER_DTYPE_F32, 1, {kDim}, low_, high_};
     spec_.max_episode_steps = static_cast<uint32_t>(s.get_int("max_steps"));
   }
+  ~Point() override {
+    if (destroy_delay_ms_ > 0) std::this_thread::sleep_for(std::chrono::milliseconds(destroy_delay_ms_));
+    if (!destroy_log_.empty()) std::ofstream(destroy_log_, std::ios::app) << "destroyed\n";
+  }
   const aacher_env_spec &spec() const override { return spec_; }
   Indices goal_indices() const override { return {0, 1, 2}; }
   std::unique_ptr<aacher::sdk::GoalReward> make_reward() const override { return std::make_unique<PointReward>(); }
+  bool interruptible() const override { return true; }
+  void interrupt() override {
+    std::lock_guard<std::mutex> lock(mutex_);
+    interrupted_ = true;
+    wake_.notify_all();
+  }
 
   void reset(uint64_t seed, float *const *obs) override {
     const int64_t r = resets_++;
@@ -79,6 +95,14 @@ class Point : public aacher::sdk::GoalEnv {
   void step(const float *a, float *const *obs, aacher_step_result &r) override {
     if (done_) throw Error(AACHER_INVALID_ARGUMENT, "step after the episode ended");
     if (++steps_ == fail_step_) throw Error(AACHER_IO_ERROR, "step " + std::to_string(steps_) + " failed (fail_step)");
+    if (steps_ == block_step_) {  // a step that waits for a robot that never answers
+      std::unique_lock<std::mutex> lock(mutex_);
+      wake_.wait_for(lock, std::chrono::seconds(60), [&] { return interrupted_; });
+    }
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (interrupted_) throw Error(AACHER_IO_ERROR, "step " + std::to_string(steps_) + ": interrupted");
+    }
     if (delay_us_ > 0) std::this_thread::sleep_for(std::chrono::microseconds(delay_us_));
     if (spin_us_ > 0) {  // CPU work standing in for a physics step
       const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(spin_us_);
@@ -101,7 +125,11 @@ class Point : public aacher::sdk::GoalEnv {
     for (uint32_t k = 0; k < kDim; ++k) obs[0][k] = obs[1][k] = p_[k], obs[2][k] = g_[k];
   }
   bool terminate_;
-  int64_t delay_us_, spin_us_, fail_from_, fail_count_, fail_step_;
+  int64_t delay_us_, spin_us_, fail_from_, fail_count_, fail_step_, block_step_, destroy_delay_ms_;
+  std::string destroy_log_;
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  bool interrupted_ = false;
   int64_t resets_ = 0, steps_ = 0;
   float low_[kDim] = {-1, -1}, high_[kDim] = {1, 1};
   aacher_tensor_spec specs_[3];
@@ -306,6 +334,9 @@ const aacher_param kPointParams[] = {
     aacher::sdk::param_int("fail_resets_from", -1, -1, 1000000, "this instance's resets fail from this one on (0-based; -1: never)"),
     aacher::sdk::param_int("fail_resets", -1, -1, 1000000, "how many of them fail (-1: all)"),
     aacher::sdk::param_int("fail_step", -1, -1, 1000000, "this instance's step of this number fails (1-based, over its life; -1: never)"),
+    aacher::sdk::param_int("block_step", -1, -1, 1000000, "this step (1-based, over its life) blocks until the env is interrupted, at most 60 s (-1: never)"),
+    aacher::sdk::param_int("destroy_delay_ms", 0, 0, 600000, "destroy() sleeps this long, as a slow hardware stop (milliseconds)"),
+    aacher::sdk::param_string("destroy_log", "", nullptr, 0, "destroy() appends a line to this file (\"\": none)"),
 };
 const aacher_param kLinearParams[] = {
     aacher::sdk::param_float("noise", 0.5, 0, 10, "exploration noise std (action units)"),

@@ -239,6 +239,39 @@ TEST(MpiTrain, KilledRankStopsTheJobAndTheRunResumes) {
   EXPECT_EQ(aacher::host::read_csv(dir + "/run/progress.csv").rows.size(), 3u);
 }
 
+// SIGTERM to mpirun (as a Slurm cancel or a sweep sends it): mpirun passes it to the ranks, each stops at its next
+// step and the first to stop ends the job (MPI_Abort: the others may wait for it in a collective call); the last
+// complete checkpoint stays, and the run resumes from it.
+TEST(MpiTrain, SigtermStopsEveryRankAndTheRunResumes) {
+  NEED_MPIRUN();
+  const std::string dir = work_dir("sigterm");
+  write(dir + "/c.yaml", point_config(200));
+  const std::string rows = "$(cat run/progress.csv 2>/dev/null | wc -l)";
+  const Result r = shell("sh -c '" + mpirun(2) + AACHER_BIN " train c.yaml & p=$!; for i in $(seq 600); do [ " + rows +
+                             " -ge 3 ] && break; sleep 0.05; done; kill -TERM $p; wait $p'",
+                         dir);
+  EXPECT_NE(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("train: stopped by SIGTERM (exit status 143)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("stopped by SIGTERM (exit status 143): stopping every rank of the job (MPI_Abort)"),
+            std::string::npos)
+      << r.output;
+  const std::string latest = aacher::host::read_latest(dir + "/run");
+  ASSERT_FALSE(latest.empty()) << r.output;
+  const size_t done = aacher::host::read_csv(dir + "/run/progress.csv").rows.size();
+  ASSERT_LT(done, 200u) << "the run finished before the signal";
+  // The checkpoint of the last row's epoch, or of the one before when the abort came while rank 0 committed it (a
+  // resume drops the rows after its checkpoint).
+  EXPECT_TRUE(latest == aacher::host::checkpoint_stem(int64_t(done) - 1) ||
+              latest == aacher::host::checkpoint_stem(int64_t(done) - 2))
+      << latest << " after " << done << " rows";
+  const Result again = shell(mpirun(2) + AACHER_BIN " train --resume run --set train.epochs=" + std::to_string(done + 1),
+                             dir);
+  ASSERT_EQ(again.status, 0) << again.output;
+  EXPECT_NE(again.output.find("resuming"), std::string::npos) << again.output;
+  EXPECT_EQ(aacher::host::read_csv(dir + "/run/progress.csv").rows.size(), done + 1);
+  EXPECT_EQ(aacher::host::read_latest(dir + "/run"), aacher::host::checkpoint_stem(int64_t(done)));
+}
+
 TEST(MpiHost, PlainRunNeedsNoMpiAndTheBinaryDoesNotLinkIt) {
   const std::string dir = work_dir("plain");
   write(dir + "/c.yaml", point_config(1));

@@ -1,5 +1,6 @@
 // The `aacher` CLI: parses the command line and hands each subcommand over. Exit codes: 0 success, 2 usage or
-// config error, 1 runtime failure (a plugin that fails, a failed check, a run that breaks).
+// config error, 1 runtime failure (a plugin that fails, a failed check, a run that breaks), 128 + the signal when
+// SIGINT/SIGTERM stopped train, eval or render.
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -47,7 +48,7 @@ void add_global_options(CLI::App &app, Cli &c) {
   });
   app.footer("Plugins are searched in AACHER_PLUGIN_PATH (colon-separated folders or files), then " AACHER_BUILD_PLUGIN_DIR
              " and " AACHER_SOURCE_PLUGIN_DIR ".\nExit status: 0 success, 1 runtime failure or failed check, 2 usage or "
-             "config error.");
+             "config error, 128 + the signal when SIGINT/SIGTERM stopped train, eval or render.");
 }
 
 void add_plugin_commands(CLI::App &app, Cli &c) {

@@ -11,6 +11,7 @@
 #include "mpi_session.hpp"
 #include "plugins/plugin_host.hpp"
 #include "run/experiment.hpp"
+#include "run/interrupt.hpp"
 #include "sweep/sweep.hpp"
 
 namespace fs = std::filesystem;
@@ -131,6 +132,7 @@ void parse_size(const std::string &text, uint32_t &width, uint32_t &height) {
 }  // namespace
 
 int run_render_command(const RunOptions &o, const std::string &size, RenderOptions r) {
+  install_stop_handlers();
   parse_size(size, r.width, r.height);
   PluginHost ph;
   ph.load_all(default_search_path());
@@ -151,6 +153,7 @@ int run_command(bool train, const RunOptions &o, bool use_mpi) {
       return 1;
     }
   }
+  install_stop_handlers();  // after MPI's start, so its handlers do not replace these
   const std::string who = mpi && mpi->size() > 1
                               ? "rank " + std::to_string(mpi->rank()) + " of " + std::to_string(mpi->size()) + ": "
                               : "";
@@ -164,9 +167,13 @@ int run_command(bool train, const RunOptions &o, bool use_mpi) {
     std::fprintf(stderr, "aacher: %serror: %s\n", who.c_str(), e.what());
     rc = 1;
   }
+  // The other ranks may wait in a collective call for this one: MPI_Abort ends them (a checkpoint is committed
+  // only once every rank's file is in place, so an abort leaves the last complete one).
   if (rc != 0 && mpi && mpi->size() > 1) {
-    std::fprintf(stderr, "aacher: %sfailed (exit status %d): stopping every rank of the job (MPI_Abort)\n", who.c_str(),
-                 rc);
+    const std::string why = stop_signal() != 0 && rc == 128 + stop_signal() ? "stopped by " + signal_name(stop_signal())
+                                                                            : "failed";
+    std::fprintf(stderr, "aacher: %s%s (exit status %d): stopping every rank of the job (MPI_Abort)\n", who.c_str(),
+                 why.c_str(), rc);
     std::fflush(stderr);
     mpi->abort(rc);
   }

@@ -9,6 +9,7 @@
 #include "aacher/rng.hpp"
 #include "common/clock.hpp"
 #include "common/log.hpp"
+#include "run/interrupt.hpp"
 
 namespace aacher::host {
 
@@ -153,8 +154,10 @@ EnvBatch::EnvBatch(std::vector<aacher_env *> envs, const std::string &env_id, un
   try {
     init(envs);
   } catch (...) {
-    for (aacher_env *e : envs)
+    for (aacher_env *e : envs) {
+      unregister_interruptible(e);
       if (e && e->destroy) e->destroy(e);
+    }
     slots_.clear();
     throw;
   }
@@ -175,6 +178,9 @@ void EnvBatch::init(const std::vector<aacher_env *> &envs) {
       throw std::runtime_error("env '" + env_id + "': instance " + std::to_string(i) +
                                " has other shapes than instance 0");
     Slot &s = slots_[i];
+    const auto *stop = static_cast<const aacher_interrupt *>(
+        envs[i]->get_extension ? envs[i]->get_extension(envs[i], AACHER_INTERRUPT_EXTENSION) : nullptr);
+    if (stop && stop->interrupt) register_interruptible(envs[i], stop);
     for (uint32_t n : layout_.tensor_numel) s.tensors.emplace_back(std::max<uint32_t>(n, 1), 0.0f);
     for (auto &t : s.tensors) s.pointers.push_back(t.data());
   }
@@ -186,8 +192,10 @@ void EnvBatch::init(const std::vector<aacher_env *> &envs) {
 }
 
 EnvBatch::~EnvBatch() {
-  for (auto &s : slots_)
+  for (auto &s : slots_) {
+    unregister_interruptible(s.env);
     if (s.env && s.env->destroy) s.env->destroy(s.env);
+  }
 }
 
 void EnvBatch::record_obs(Slot &slot, Episode &ep, uint32_t t) const {
@@ -223,6 +231,9 @@ void EnvBatch::start(const std::vector<uint64_t> &seeds, std::vector<Episode> &o
 }
 
 void EnvBatch::throw_first_error(uint32_t n, const char *what) const {
+  bool failed = false;
+  for (uint32_t i = 0; i < n; ++i) failed = failed || !slots_[i].error.empty();
+  if (failed) check_interrupted();  // an interrupted env fails its call: that is the stop, not an env failure
   for (uint32_t i = 0; i < n; ++i)  // in instance order, so the message does not depend on thread timing
     if (!slots_[i].error.empty())
       throw EnvFailure("env '" + env_id_ + "' instance " + std::to_string(i) + ": " + what + " failed: " +
@@ -276,6 +287,7 @@ void EnvBatch::run(aacher_agent &agent, const std::vector<uint64_t> &seeds, bool
   if (n > slots_.size())
     throw std::runtime_error("rollout of " + std::to_string(n) + " episodes on " + std::to_string(slots_.size()) +
                              " env instances");
+  check_interrupted();
   auto t0 = Clock::now();
   start(seeds, out);
   env_s += seconds_since(t0);
@@ -283,6 +295,7 @@ void EnvBatch::run(aacher_agent &agent, const std::vector<uint64_t> &seeds, bool
   std::vector<uint32_t> live(n), still;
   for (uint32_t i = 0; i < n; ++i) live[i] = i;
   for (uint32_t t = 0; t < layout_.max_episode_steps && !live.empty(); ++t) {
+    check_interrupted();  // SIGINT/SIGTERM: between two steps
     t0 = Clock::now();
     act(agent, live, explore, want_q, t);
     const auto t1 = Clock::now();

@@ -9,6 +9,7 @@
 #include "common/log.hpp"
 
 #include "run/experiment.hpp"
+#include "run/interrupt.hpp"
 #include "run/rollout.hpp"
 #include "run/train_config.hpp"
 #include "run/workers.hpp"
@@ -46,11 +47,16 @@ void setup_agent(aacher_agent &agent, const GoalLayout &layout, const aacher_goa
 std::string load_agent(const ExperimentInputs &in, const TrainConfig &cfg, const std::string &checkpoint, Session &s);
 
 // `command` (train, eval or render) as an exit code: 0, 2 for a ConfigError (e.g. a hardware env whose spaces differ:
-// the config's fault), 1 for any other error; errors are logged with the worker's rank under MPI.
+// the config's fault), 128 + the signal when SIGINT/SIGTERM stopped it, 1 for any other error; errors are logged
+// with the worker's rank under MPI.
 template <class F>
 int exit_code_of(const char *command, const aacher_host *host, F &&run) {
   try {
     return run();
+  } catch (const Interrupted &e) {
+    log_warn(workers_of(host).prefix() + command + ": " + e.what() + " (exit status " +
+             std::to_string(128 + e.signal()) + ")");
+    return 128 + e.signal();
   } catch (const ConfigError &e) {
     log_error(workers_of(host).prefix() + command + ": " + e.what());
     return 2;

@@ -64,6 +64,19 @@ HardwarePlan plan_hardware(const TrainRun &run) {
   return p;
 }
 
+// Where a run that stops before its end can be continued from: its last checkpoint, with `then` before the
+// command that continues it.
+std::string resume_hint(const TrainRun &run, const std::string &then) {
+  std::string latest;
+  try {
+    latest = read_latest(run.run_dir);
+  } catch (const std::exception &) {  // --resume finds the newest intact one
+  }
+  if (latest.empty()) return "no checkpoint was written yet, so run it again from the start";
+  return "its last checkpoint '" + (fs::path(checkpoints_dir(run.run_dir)) / latest).string() + "' is intact: " +
+         then + "`aacher train --resume " + run.run_dir + "`";
+}
+
 // A hardware episode whose reset or step failed (a protective stop, a lost link) is skipped with a warning; one
 // more than hardware.max_failed_episodes in this process stops the run, between checkpoints, so its last
 // checkpoint stays the one `--resume` continues from.
@@ -77,18 +90,10 @@ void skip_failed_hardware_episode(TrainRun &run, const EnvFailure &e, const std:
              std::to_string(hw.max_failed_episodes) + "): " + e.what());
     return;
   }
-  std::string latest;
-  try {
-    latest = read_latest(run.run_dir);
-  } catch (const std::exception &) {  // --resume finds the newest intact one
-  }
-  const std::string kept =
-      latest.empty() ? "no checkpoint was written yet, so run it again from the start"
-                     : "its last checkpoint '" + (fs::path(checkpoints_dir(run.run_dir)) / latest).string() +
-                           "' is intact: clear the fault, then `aacher train --resume " + run.run_dir + "`";
   throw std::runtime_error(env + ": " + std::to_string(run.hw_failed) + " hardware episodes failed, more than " +
                            "hardware.max_failed_episodes " + std::to_string(hw.max_failed_episodes) + "; the last, " +
-                           what + ": " + e.what() + ". The run stops here; " + kept);
+                           what + ": " + e.what() + ". The run stops here; " +
+                           resume_hint(run, "clear the fault, then "));
 }
 
 uint64_t seed_of(const TrainRun &run, SeedUse use, int64_t epoch, int64_t cycle, int64_t instance) {
@@ -151,6 +156,7 @@ std::string progress_figures(const TrainRun &run, int64_t epoch, int64_t cycles_
 // One cycle: the exploring episodes into the replay in one store_episodes call (sim first), the training batches,
 // the periodic sync check under MPI, one target update.
 void run_cycle(TrainRun &run, int64_t epoch, int64_t cycle, const std::string &label, EpochStats &st) {
+  check_interrupted();
   run.progress.show(label + " | cycle " + std::to_string(cycle + 1) + "/" + std::to_string(run.cfg.cycles) +
                     progress_figures(run, epoch, cycle, run.train_episodes + st.episodes, st));
   collect_episodes(run, epoch, cycle, label, st);
@@ -173,6 +179,7 @@ void run_cycle(TrainRun &run, int64_t epoch, int64_t cycle, const std::string &l
 
 // The epoch's noise-free test episodes on the sim instances, then on the hardware env when it tests each epoch.
 void run_epoch_tests(TrainRun &run, int64_t epoch, const std::string &label, EpochStats &st) {
+  check_interrupted();
   const auto t0 = Clock::now();
   run.cycle_s = seconds_since(st.t0) / double(std::max<int64_t>(1, run.cfg.cycles));
   run.progress.set_suffix(progress_figures(run, epoch, run.cfg.cycles, run.train_episodes, st));
@@ -336,18 +343,8 @@ void evaluate_hardware_at_end(TrainRun &run) {
   std::fflush(stdout);
 }
 
-int train(const ExperimentInputs &in, bool resume) {
-  TrainRun run(in);
-  open_run(run, resume);
-  if (run.start_epoch >= run.cfg.epochs) {
-    log_info("the run is already complete (" + std::to_string(run.start_epoch) + " epochs)");
-    return 0;
-  }
-  run.hw = plan_hardware(run);
-  if (run.cfg.sync_check_every > 0)
-    check_in_sync(run.w, sync_probe(run), run.train_batches, run.start_epoch > 0 ? "after the resume" : "at the start");
-  run.t0 = Clock::now();
-  Profile prof;
+// The epochs from run.start_epoch on, each ending with its row and checkpoint.
+void run_epochs(TrainRun &run, Profile &prof) {
   for (int64_t epoch = run.start_epoch; epoch < run.cfg.epochs; ++epoch) {
     const auto epoch_t0 = Clock::now();
     const std::string label = "epoch " + std::to_string(epoch + 1) + "/" + std::to_string(run.cfg.epochs);
@@ -365,6 +362,27 @@ int train(const ExperimentInputs &in, bool resume) {
     const auto t_save = Clock::now();
     if (checkpoint_due(run.cfg, epoch)) save_epoch(run, epoch, value_of(row, "time/total_s"));
     add_to_profile(prof, row, seconds_since(t_save), seconds_since(epoch_t0));
+  }
+}
+
+int train(const ExperimentInputs &in, bool resume) {
+  TrainRun run(in);
+  open_run(run, resume);
+  if (run.start_epoch >= run.cfg.epochs) {
+    log_info("the run is already complete (" + std::to_string(run.start_epoch) + " epochs)");
+    return 0;
+  }
+  run.hw = plan_hardware(run);
+  if (run.cfg.sync_check_every > 0)
+    check_in_sync(run.w, sync_probe(run), run.train_batches, run.start_epoch > 0 ? "after the resume" : "at the start");
+  run.t0 = Clock::now();
+  Profile prof;
+  try {
+    run_epochs(run, prof);
+  } catch (const Interrupted &) {
+    run.progress.clear();
+    if (run.w.writes()) log_info("train: stopped before its end; " + resume_hint(run, "continue it with "));
+    throw;
   }
   if (run.w.writes() && in.profile) print_profile(prof);
   if (run.hw.at_end) evaluate_hardware_at_end(run);

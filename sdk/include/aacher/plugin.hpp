@@ -143,7 +143,12 @@ class Env {
   virtual const aacher_env_spec &spec() const = 0;
   virtual void reset(uint64_t seed, float *const *observations) = 0;
   virtual void step(const float *action, float *const *observations, aacher_step_result &result) = 0;
-  // Extensions other than the goal-env one.
+  // An env whose reset or step can block returns true here; the helper then offers AACHER_INTERRUPT_EXTENSION
+  // and calls interrupt() from the host's thread while reset or step may run on another: make them return (throw)
+  // soon, now and from then on. It must not block, and what it throws is dropped.
+  virtual bool interruptible() const { return false; }
+  virtual void interrupt() {}
+  // Extensions other than the goal-env and interrupt ones.
   virtual const void *extension(const char * /*id*/) { return nullptr; }
 };
 
@@ -243,6 +248,7 @@ inline aacher_status reward_call(const aacher_goal_reward *self, bool success, u
 struct EnvBox {
   aacher_env table{};
   aacher_goal_env goal{};
+  aacher_interrupt interrupt{};
   std::unique_ptr<Env> impl;
   std::string error;
 };
@@ -307,6 +313,7 @@ inline aacher_env *wrap_env(std::unique_ptr<Env> impl, const aacher_descriptor *
     if (!id) return nullptr;
     if (std::strcmp(id, AACHER_GOAL_ENV_EXTENSION) == 0)
       return dynamic_cast<GoalEnv *>(b->impl.get()) ? &b->goal : nullptr;
+    if (std::strcmp(id, AACHER_INTERRUPT_EXTENSION) == 0) return b->impl->interruptible() ? &b->interrupt : nullptr;
     const void *ext = nullptr;
     guard_keep(b->error, [&] { ext = b->impl->extension(id); });
     return ext;
@@ -318,6 +325,13 @@ inline aacher_env *wrap_env(std::unique_ptr<Env> impl, const aacher_descriptor *
     box->goal.desired_goal_index = ix.desired_goal;
     box->goal.create_reward = env_create_reward;
   }
+  // Runs beside another call of the instance: it leaves `error` to that call.
+  box->interrupt.interrupt = [](aacher_env *self) noexcept {
+    try {
+      if (self) env_box(self)->impl->interrupt();
+    } catch (...) {
+    }
+  };
   box->impl = std::move(impl);
   return &box.release()->table;
 }
