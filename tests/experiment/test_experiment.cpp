@@ -794,6 +794,40 @@ TEST(Hardware, ARunWhoseHardwareKeepsFailingStopsWithItsLastCheckpointIntact) {
   EXPECT_EQ(read_latest(x.run_dir), "epoch_0002");
 }
 
+// A persistent fault (every step a protective stop, reported as a truncation with a "reason") makes every
+// hardware episode a failed one: the run stops after max_failed_episodes of them, its last checkpoint intact,
+// instead of running to the end with one stop per episode. Test episodes ended by a fault are skipped alike.
+TEST(Hardware, EpisodesEndedByAFaultCountAsFailed) {
+  Experiment x = with_hardware("run");
+  x.hw_in.max_failed_episodes = 3;
+  x.hw_set = {{"fault_from_step", 1}};
+  std::string err;
+  EXPECT_EQ(capture_stderr([&] { return x.train(); }, err), 1);
+  EXPECT_NE(err.find("epoch 1/3 cycle 1 hardware training episode 1 skipped (1 of hardware.max_failed_episodes 3): "
+                     "env 'ExpPoint' instance 0: episode ended by a fault at step 1 of 12: protective stop "
+                     "(fault_from_step)"), std::string::npos) << err;
+  EXPECT_NE(err.find("4 hardware episodes failed, more than hardware.max_failed_episodes 3; the last, epoch 2/3 "
+                     "cycle 1 hardware training episode 1"), std::string::npos) << err;
+  ASSERT_EQ(progress_of(x.run_dir).rows.size(), 1u);
+  const CsvTable t = progress_of(x.run_dir);
+  EXPECT_EQ(t.rows[0][column(t, "train/episode")], "3");  // the sim episodes only: the faulted ones are not stored
+  EXPECT_EQ(read_latest(x.run_dir), "epoch_0000");
+
+  Experiment tests = with_hardware("tests");
+  tests.hw_in.share = 0;
+  tests.hw_in.evaluate = "each_epoch";
+  tests.hw_in.test_episodes = 1;
+  tests.hw_in.max_failed_episodes = 5;
+  tests.hw_set = {{"fault_from_step", 20}};  // the second test episode (12 steps each) on
+  ASSERT_EQ(capture_stderr([&] { return tests.train(); }, err), 0) << err;
+  EXPECT_NE(err.find("epoch 2/3 hardware test episode skipped (1 of hardware.max_failed_episodes 5): env 'ExpPoint' "
+                     "instance 0: episode ended by a fault at step 8 of 12"), std::string::npos) << err;
+  const CsvTable tt = progress_of(tests.run_dir);
+  ASSERT_EQ(tt.rows.size(), 3u);
+  EXPECT_NE(tt.rows[0][column(tt, "hardware/success_rate")], "nan");
+  EXPECT_EQ(tt.rows[1][column(tt, "hardware/success_rate")], "nan");  // its one episode was skipped
+}
+
 // A run folder must be one of its own, refused before anything is written: the root of the file system, the
 // home folder, a folder of other files; and a symbolic link for checkpoints/ is never followed (a fresh start
 // deletes the checkpoints it finds there).

@@ -1,7 +1,7 @@
 // Small plugins for the experiment-loop tests (built with aacher_add_plugin, kept out of <build>/plugins):
 //   ExpPoint   a goal env: a point in the plane moved by the action towards a goal; seeded, sparse reward
 //   ExpPlain   the same point without the goal extension (the host must refuse it)
-//              Settings make it fail, block a step until interrupted
+//              Settings make it fail, end episodes by a fault, block a step until interrupted
 //              (AACHER_INTERRUPT_EXTENSION), or take its time in destroy(), as a hardware env may.
 //   ExpLinear  a tiny learning agent: it fits a linear model D of the goal displacement per action (SGD on
 //              transitions drawn from its replay with its own RNG) and acts with a = clip(k D^T (g - ag)) plus
@@ -55,7 +55,7 @@ class Point : public aacher::sdk::GoalEnv {
       : terminate_(s.get_bool("terminate_at_success")), delay_us_(s.get_int("step_delay_us")),
         spin_us_(s.get_int("step_spin_us")), fail_from_(s.get_int("fail_resets_from")),
         fail_count_(s.get_int("fail_resets")), fail_step_(s.get_int("fail_step")),
-        block_step_(s.get_int("block_step")),
+        fault_from_(s.get_int("fault_from_step")), block_step_(s.get_int("block_step")),
         destroy_delay_ms_(s.get_int("destroy_delay_ms")), destroy_log_(s.get_string("destroy_log")) {
     specs_[0] = {"observation", AACHER_DTYPE_F32, 1, {kDim}, nullptr, nullptr};
     specs_[1] = {"achieved_goal", AACHER_DTYPE_F32, 1, {kDim}, nullptr, nullptr};
@@ -116,6 +116,11 @@ class Point : public aacher::sdk::GoalEnv {
     r.success = success;
     r.terminated = terminate_ && success;
     r.truncated = !r.terminated && t_ >= spec_.max_episode_steps;
+    if (fault_from_ >= 0 && steps_ >= fault_from_) {  // a protective stop that persists
+      r.terminated = 0;
+      r.truncated = 1;
+      r.info = "{\"reason\": \"protective stop (fault_from_step)\"}";
+    }
     done_ = r.terminated || r.truncated;
     write(obs);
   }
@@ -125,7 +130,7 @@ class Point : public aacher::sdk::GoalEnv {
     for (uint32_t k = 0; k < kDim; ++k) obs[0][k] = obs[1][k] = p_[k], obs[2][k] = g_[k];
   }
   bool terminate_;
-  int64_t delay_us_, spin_us_, fail_from_, fail_count_, fail_step_, block_step_, destroy_delay_ms_;
+  int64_t delay_us_, spin_us_, fail_from_, fail_count_, fail_step_, fault_from_, block_step_, destroy_delay_ms_;
   std::string destroy_log_;
   std::mutex mutex_;
   std::condition_variable wake_;
@@ -334,6 +339,7 @@ const aacher_param kPointParams[] = {
     aacher::sdk::param_int("fail_resets_from", -1, -1, 1000000, "this instance's resets fail from this one on (0-based; -1: never)"),
     aacher::sdk::param_int("fail_resets", -1, -1, 1000000, "how many of them fail (-1: all)"),
     aacher::sdk::param_int("fail_step", -1, -1, 1000000, "this instance's step of this number fails (1-based, over its life; -1: never)"),
+    aacher::sdk::param_int("fault_from_step", -1, -1, 1000000, "from this step on (1-based, over its life) every step ends the episode by a fault: truncated with a reason (-1: never)"),
     aacher::sdk::param_int("block_step", -1, -1, 1000000, "this step (1-based, over its life) blocks until the env is interrupted, at most 60 s (-1: never)"),
     aacher::sdk::param_int("destroy_delay_ms", 0, 0, 600000, "destroy() sleeps this long, as a slow hardware stop (milliseconds)"),
     aacher::sdk::param_string("destroy_log", "", nullptr, 0, "destroy() appends a line to this file (\"\": none)"),

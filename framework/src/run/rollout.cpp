@@ -6,6 +6,8 @@
 #include <cstring>
 #include <stdexcept>
 
+#include <nlohmann/json.hpp>
+
 #include "aacher/rng.hpp"
 #include "common/clock.hpp"
 #include "common/log.hpp"
@@ -116,6 +118,17 @@ GoalLayout goal_layout(const aacher_env &env, const std::string &env_id) {
                              " floats ((T+1) x (obs + goal) + T x (goal + action)), more than the host's limit " +
                              std::to_string(AACHER_MAX_EPISODE_FLOATS) + " (AACHER_MAX_EPISODE_FLOATS)");
   return L;
+}
+
+// ---------------------------------------------------------------------------------------------------------
+
+std::string fault_reason(const Episode &episode) {
+  if (!episode.truncated || episode.terminated || episode.info.empty()) return "";
+  const nlohmann::json info = nlohmann::json::parse(episode.info, nullptr, false);
+  if (!info.is_object() || !info.contains("reason")) return "";
+  const nlohmann::json &reason = info["reason"];
+  const std::string text = reason.is_string() ? reason.get<std::string>() : reason.dump();
+  return text.empty() ? "(no reason given)" : text;
 }
 
 // ---------------------------------------------------------------------------------------------------------
@@ -322,6 +335,14 @@ void EnvBatch::run(aacher_agent &agent, const std::vector<uint64_t> &seeds, bool
     ep.g.resize(size_t(ep.steps) * L.goal_dim);
     ep.u.resize(size_t(ep.steps) * L.action_dim);
   }
+}
+
+std::optional<EnvFailure> fault_of(const EnvBatch &envs, const std::vector<Episode> &episodes, size_t k) {
+  const std::string why = fault_reason(episodes[k]);
+  if (why.empty()) return std::nullopt;
+  return EnvFailure("env '" + envs.env_id() + "' instance " + std::to_string(k) + ": episode ended by a fault at step " +
+                    std::to_string(episodes[k].steps) + " of " + std::to_string(envs.layout().max_episode_steps) +
+                    ": " + why);
 }
 
 }  // namespace aacher::host

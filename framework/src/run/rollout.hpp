@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -58,6 +59,10 @@ struct Episode {
   aacher_episode view() const { return {steps, obs.data(), ag.data(), g.data(), u.data()}; }
 };
 
+// The reason of an episode that a fault ended (sdk/ABI.md, "Faults"): its last step reported truncated with an
+// info object that has a "reason" (a protective stop, a lost link, a collision). "" for any other episode.
+std::string fault_reason(const Episode &episode);
+
 // An env instance's reset() or step() failed (as opposed to the agent's act()): the episode is lost, the env may
 // recover at its next reset (a hardware env after a protective stop is cleared, say).
 class EnvFailure : public std::runtime_error {
@@ -81,6 +86,7 @@ class EnvBatch {
   EnvBatch &operator=(const EnvBatch &) = delete;
 
   uint32_t size() const { return static_cast<uint32_t>(slots_.size()); }
+  const std::string &env_id() const { return env_id_; }
   const GoalLayout &layout() const { return layout_; }
   aacher_env &env(uint32_t i) { return *slots_[i].env; }
 
@@ -118,5 +124,9 @@ class EnvBatch {
   aacher::ThreadPool pool_;
   std::vector<float> batch_obs_, batch_goal_, batch_action_, batch_q_;  // act() buffers, sized once
 };
+
+// Episode k of `episodes` (just run on `envs`) as an EnvFailure when a fault ended it, else nothing: a hardware
+// env's episode ended by a fault counts as a failed one.
+std::optional<EnvFailure> fault_of(const EnvBatch &envs, const std::vector<Episode> &episodes, size_t k);
 
 }  // namespace aacher::host

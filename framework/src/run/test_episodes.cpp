@@ -26,13 +26,20 @@ TestResult run_tests(EnvBatch &envs, aacher_agent &agent, int64_t count, const s
       continue;
     }
     rollout_s += seconds_since(t0);
-    for (const Episode &e : eps) {
+    for (size_t k = 0; k < eps.size(); ++k) {
+      const Episode &e = eps[k];
+      if (skip_failed) {  // a hardware env's episode ended by a fault is a failed one
+        if (const std::optional<EnvFailure> fault = fault_of(envs, eps, k)) {
+          skip_failed(*fault);
+          continue;
+        }
+      }
       success += e.success ? 1 : 0;
       q += e.q_sum;
       reward += e.reward_sum;
       r.steps += e.steps;
+      ++r.episodes;
     }
-    r.episodes += static_cast<int64_t>(eps.size());
   }
   if (r.episodes > 0) r.success_rate = success / static_cast<double>(r.episodes);
   if (r.episodes > 0) r.reward = reward / static_cast<double>(r.episodes);

@@ -20,8 +20,9 @@ struct TestResult {
 };
 
 // `count` noise-free episodes in batches of envs.size(); seed_of(j) seeds episode j. The rollout time is added to
-// rollout_s; `label` prefixes the terminal progress line. With `skip_failed`, a batch whose env fails is handed to
-// it (it may throw) and left out of the result; without it the EnvFailure propagates.
+// rollout_s; `label` prefixes the terminal progress line. With `skip_failed` (a hardware env), a batch whose env
+// fails, and each episode that a fault ended (fault_of()), is handed to it (it may throw) and left out of the
+// result; without it the EnvFailure propagates and faults count as episodes.
 TestResult run_tests(EnvBatch &envs, aacher_agent &agent, int64_t count, const std::function<uint64_t(int64_t)> &seed_of,
                      TerminalProgress &progress, const std::string &label, double &rollout_s,
                      const std::function<void(const EnvFailure &)> &skip_failed = {});

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <stdexcept>
 
 #include "aacher/file_io.hpp"
@@ -77,7 +78,7 @@ std::string resume_hint(const TrainRun &run, const std::string &then) {
          then + "`aacher train --resume " + run.run_dir + "`";
 }
 
-// A hardware episode whose reset or step failed (a protective stop, a lost link) is skipped with a warning; one
+// A hardware episode whose reset or step failed, or that a fault ended (fault_of()), is skipped with a warning; one
 // more than hardware.max_failed_episodes in this process stops the run, between checkpoints, so its last
 // checkpoint stays the one `--resume` continues from.
 void skip_failed_hardware_episode(TrainRun &run, const EnvFailure &e, const std::string &what) {
@@ -115,11 +116,16 @@ void collect_episodes(TrainRun &run, int64_t epoch, int64_t cycle, const std::st
     run.progress.show(label + " | cycle " + std::to_string(cycle + 1) + "/" + std::to_string(run.cfg.cycles) +
                       " | hardware episode " + std::to_string(k + 1) + "/" + std::to_string(run.hw.train_episodes));
     const uint64_t seed = seed_of(run, SeedUse::train_episode, epoch, cycle, run.hw.sim_episodes + k);
+    const std::string what =
+        label + " cycle " + std::to_string(cycle + 1) + " hardware training episode " + std::to_string(k + 1);
     try {
       run.s.hardware->run(*run.s.agent, {seed}, true, false, run.hw_eps);
     } catch (const EnvFailure &e) {
-      skip_failed_hardware_episode(run, e, label + " cycle " + std::to_string(cycle + 1) +
-                                               " hardware training episode " + std::to_string(k + 1));
+      skip_failed_hardware_episode(run, e, what);
+      continue;
+    }
+    if (const std::optional<EnvFailure> fault = fault_of(*run.s.hardware, run.hw_eps, 0)) {
+      skip_failed_hardware_episode(run, *fault, what);
       continue;
     }
     ++st.hw_episodes;
