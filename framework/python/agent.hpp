@@ -59,13 +59,17 @@ class Agent {
   }
 
   // Each episode: (obs (T+1) x obs_dim, achieved_goal (T+1) x goal_dim, desired_goal T x goal_dim, actions
-  // T x action_dim), 1 <= T <= max_episode_steps.
+  // T x action_dim, terminated), 1 <= T <= max_episode_steps; stored with the terminal flags as `aacher train`
+  // stores them (store_episode_views()).
   void store_episodes(const std::vector<py::tuple> &episodes) {
     std::vector<FloatArray> keep;  // owns the converted arrays until the call returns
     std::vector<aacher_episode> views;
+    std::vector<int32_t> terminated;
     for (size_t i = 0; i < episodes.size(); ++i) {
       const std::string what = "store_episodes(): episode " + std::to_string(i);
-      if (episodes[i].size() != 4) throw py::value_error(what + ": expected (obs, achieved_goal, desired_goal, actions)");
+      if (episodes[i].size() != 5)
+        throw py::value_error(what + ": expected (obs, achieved_goal, desired_goal, actions, terminated)");
+      terminated.push_back(episodes[i][4].cast<bool>() ? 1 : 0);
       const FloatArray o = matrix(episodes[i][0], layout_.obs_dim, what + " observation");
       const FloatArray ag = matrix(episodes[i][1], layout_.goal_dim, what + " achieved_goal");
       const FloatArray g = matrix(episodes[i][2], layout_.goal_dim, what + " desired_goal");
@@ -86,9 +90,11 @@ class Agent {
     {
       py::gil_scoped_release nogil;
       std::lock_guard<std::mutex> lock(mutex_);
-      if (!views.empty() &&
-          agent_->store_episodes(agent_, static_cast<uint32_t>(views.size()), views.data()) != AACHER_OK)
-        error = agent_error(*agent_, "store_episodes");
+      try {
+        if (!views.empty()) store_episode_views(*agent_, views, terminated, warned_terminal_);
+      } catch (const std::runtime_error &e) {
+        error = e.what();
+      }
     }
     check(error);
   }
@@ -151,6 +157,7 @@ class Agent {
   ResolvedPlugin resolved_;
   aacher_agent *agent_ = nullptr;
   std::mutex mutex_;
+  bool warned_terminal_ = false;  // an agent without the terminal-episodes extension: said once
 };
 
 }  // namespace aacher::host::binding

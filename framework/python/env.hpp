@@ -6,6 +6,7 @@
 #include <pybind11/stl.h>
 
 #include <cmath>
+#include <memory>
 #include <mutex>
 #include <random>
 #include <stdexcept>
@@ -46,7 +47,11 @@ class Env {
   }
   ~Env() { close(); }
 
+  // A hardware env's destroy stops its arm, which takes up to its stop deadline: without the GIL, so other Python
+  // threads run meanwhile.
   void close() {
+    std::unique_ptr<py::gil_scoped_release> nogil;
+    if (PyGILState_Check()) nogil = std::make_unique<py::gil_scoped_release>();
     std::lock_guard<std::mutex> lock(mutex_);
     if (env_) env_->destroy(env_);
     env_ = nullptr;

@@ -6,7 +6,7 @@
 //   ExpLinear  a tiny learning agent: it fits a linear model D of the goal displacement per action (SGD on
 //              transitions drawn from its replay with its own RNG) and acts with a = clip(k D^T (g - ag)) plus
 //              Gaussian noise when exploring. Its whole state (D, RNG, loss sums, replay) is saved and loaded,
-//              so save/load/resume are exercised for real.
+//              so save/load/resume are exercised for real. It takes terminal flags and counts them.
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
@@ -200,6 +200,12 @@ class Linear : public aacher::sdk::Agent {
     }
   }
 
+  bool takes_terminal() const override { return true; }
+  void store_terminal_episodes(uint32_t n, const aacher_episode *eps, const int32_t *terminated) override {
+    for (uint32_t e = 0; e < n; ++e) terminal_episodes_ += terminated[e] ? 1 : 0;
+    store_episodes(n, eps);
+  }
+
   void store_episodes(uint32_t n, const aacher_episode *eps) override {
     for (uint32_t e = 0; e < n; ++e) {
       const aacher_episode &ep = eps[e];
@@ -245,7 +251,8 @@ class Linear : public aacher::sdk::Agent {
         {"train/loss", loss_n_ ? loss_sum_ / double(loss_n_) : 0.0},
         {"stats/d00", D_.empty() ? 0.0 : D_[0]},
         {"buffer/transitions", double(replay_.size() / (2 * G_ + A_))},
-        {"stats/target_updates", double(target_updates_)}};
+        {"stats/target_updates", double(target_updates_)},
+        {"stats/terminal_episodes", double(terminal_episodes_)}};
     loss_sum_ = 0;
     loss_n_ = 0;
     return m;
@@ -329,6 +336,7 @@ class Linear : public aacher::sdk::Agent {
   std::mt19937_64 rng_;
   double loss_sum_ = 0;
   int64_t loss_n_ = 0, target_updates_ = 0;
+  int64_t terminal_episodes_ = 0;  // episodes stored with a terminal flag (not saved: a test's counter)
 };
 
 const aacher_param kPointParams[] = {

@@ -42,11 +42,13 @@ class Agent:
     def store_episodes(self, episodes):
         """Stores finished episodes in the replay buffer (and updates the normaliser). Each is a dict of arrays:
         observation and achieved_goal with T+1 rows (the last one after the final step), desired_goal and action
-        with T rows, T at most the env's max_episode_steps."""
+        with T rows, T at most the env's max_episode_steps; and "terminated", true when the last step reported
+        it (default false), so the critic does not bootstrap past a terminal state, as in `aacher train`."""
         rows = []
         for ep in episodes:
             arrays = [np.asarray(ep[k], np.float32) for k in ("observation", "achieved_goal", "desired_goal", "action")]
-            rows.append(tuple(a.reshape(a.shape[0], -1) if a.ndim > 2 else a for a in arrays))
+            rows.append(tuple(a.reshape(a.shape[0], -1) if a.ndim > 2 else a for a in arrays) +
+                        (bool(ep.get("terminated", False)),))
         self._agent.store_episodes(rows)
 
     def train(self, batches=1):

@@ -140,6 +140,11 @@ void store_episodes(aacher_agent &agent, const std::vector<Episode> &episodes, b
     views.push_back(e.view());
     terminated.push_back(e.terminated ? 1 : 0);
   }
+  store_episode_views(agent, views, terminated, warned);
+}
+
+void store_episode_views(aacher_agent &agent, const std::vector<aacher_episode> &views,
+                         const std::vector<int32_t> &terminated, bool &warned) {
   const uint32_t n = static_cast<uint32_t>(views.size());
   const auto *ext = static_cast<const aacher_terminal_episodes *>(
       agent.get_extension ? agent.get_extension(&agent, AACHER_TERMINAL_EPISODES_EXTENSION) : nullptr);

@@ -74,6 +74,9 @@ class EnvFailure : public std::runtime_error {
 // AACHER_TERMINAL_EPISODES_EXTENSION when it offers one. An agent without it gets store_episodes(): the flags
 // are lost, which `warned` (set then) reports once. Throws std::runtime_error with the agent's message.
 void store_episodes(aacher_agent &agent, const std::vector<Episode> &episodes, bool &warned);
+// The same for episodes as views, with terminated[k] (0 or 1) the flag of episodes[k].
+void store_episode_views(aacher_agent &agent, const std::vector<aacher_episode> &episodes,
+                         const std::vector<int32_t> &terminated, bool &warned);
 
 // N env instances of one env id with their observation buffers.
 class EnvBatch {
