@@ -4,12 +4,13 @@
 if(NOT AACHER_FUZZ)
   return()
 endif()
-set(_fuzz_targets config urdf rpc checkpoint)
+set(_fuzz_targets config urdf rpc checkpoint slurm)
 # Inputs per target in CTest: 2-25 s each under ASan on one core of the 2-core development VM.
 set(_fuzz_runs_config 4000)
 set(_fuzz_runs_urdf 4000)
 set(_fuzz_runs_rpc 20000)
 set(_fuzz_runs_checkpoint 20000)
+set(_fuzz_runs_slurm 20000)
 
 find_package(nlohmann_json 3 REQUIRED)
 # libFuzzer's coverage in the targets and the libraries whose parsers they reach (not in the rest of the tree).
@@ -30,6 +31,8 @@ target_sources(fuzz_rpc PRIVATE ${PROJECT_SOURCE_DIR}/environments/aubo_bridge/r
 target_include_directories(fuzz_rpc PRIVATE ${PROJECT_SOURCE_DIR}/environments/aubo_bridge)
 target_link_libraries(fuzz_rpc PRIVATE aubo_capsules nlohmann_json::nlohmann_json)
 target_link_libraries(fuzz_checkpoint PRIVATE aacher_learning)
+target_link_libraries(fuzz_slurm PRIVATE aacher_host)
+target_include_directories(fuzz_slurm PRIVATE ${PROJECT_SOURCE_DIR}/tests/sweep)  # slurm_script_check.hpp
 foreach(t ${_fuzz_targets})
   add_test(NAME fuzz.${t} COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/run_fuzz.sh $<TARGET_FILE:fuzz_${t}>
                                      ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${t} ${CMAKE_CURRENT_BINARY_DIR}/work/${t}

@@ -70,7 +70,7 @@ local_s=$(since "$t0")
 # --dry-run prints the batch script and submits nothing.
 "$aacher" sweep sweep.yaml --out slurm --slurm --time 10:00 --sbatch-arg=--comment=tiny --dry-run > dry.sh 2> dry.log
 grep -qx '#SBATCH --array=0-3' dry.sh || fail "dry run: no '#SBATCH --array=0-3' in $(cat dry.sh)"
-grep -qx '#SBATCH --time=10:00' dry.sh && grep -qx '#SBATCH --comment=tiny' dry.sh || fail "dry run: options missing"
+grep -qx '#SBATCH --time="10:00"' dry.sh && grep -qx '#SBATCH --comment="tiny"' dry.sh || fail "dry run: options missing"
 bash -n dry.sh || fail "the batch script is not valid bash"
 [ ! -e slurm ] && [ -z "$(squeue --noheader)" ] || fail "the dry run wrote or submitted something"
 

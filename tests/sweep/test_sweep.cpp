@@ -2,11 +2,13 @@
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/file.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
+#include <functional>
 #include <map>
 #include <thread>
 
@@ -15,7 +17,9 @@
 
 #include "config/config.hpp"
 #include "sweep/report.hpp"
+#include "sweep/slurm.hpp"
 #include "sweep/sweep.hpp"
+#include "slurm_script_check.hpp"
 #include "sweep_test_util.hpp"
 
 using namespace aacher::host;
@@ -556,8 +560,8 @@ TEST(SlurmDryRun, BatchScriptRanksAndOptions) {
   EXPECT_EQ(submit_slurm(o), 0);
   const std::string script = ::testing::internal::GetCapturedStdout();
   for (const std::string want : {"#SBATCH --array=0-3%3\n", "#SBATCH --ntasks=4\n", "#SBATCH --cpus-per-task=2\n",
-                                 "#SBATCH --partition=short\n", "#SBATCH --time=1:00:00\n", "#SBATCH --account=abc\n",
-                                 "#SBATCH --no-requeue\n"})
+                                 "#SBATCH --partition=\"short\"\n", "#SBATCH --time=\"1:00:00\"\n",
+                                 "#SBATCH --account=\"abc\"\n", "#SBATCH --no-requeue\n"})
     EXPECT_NE(script.find(want), std::string::npos) << want << " not in\n" << script;
   EXPECT_FALSE(fs::exists(s / "out"));
 
@@ -581,7 +585,129 @@ TEST(SlurmDryRun, BatchScriptRanksAndOptions) {
     submit_slurm(o);
     ADD_FAILURE() << "a bad --sbatch-arg was taken";
   } catch (const ConfigError &e) {
-    EXPECT_NE(std::string(e.what()).find("--sbatch-arg 'account=abc': expected one sbatch option"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("--sbatch-arg \"account=abc\": expected one sbatch option"),
+              std::string::npos)
         << e.what();
   }
+}
+
+namespace {
+
+// A plan of one run made by hand, every name and path in it hostile: quotes, $(...), backticks, ;, #, %, blanks.
+struct HostilePlan {
+  SweepPlan plan;
+  SlurmOptions slurm{true, "part$(touch_PWNED)`touch_PWNED`;x", "1:00:00", 2,
+                     {"--account=a\"b#c $(touch PWNED)", "-A 'x y' #z", "--exclusive", "-N2"}, false, 3};
+  std::string binary, cwd;
+
+  explicit HostilePlan(const Scratch &s) {
+    const std::string evil = " 'q' \"d\" $(touch PWNED) `touch PWNED`; #c %A \\ ";
+    plan.file = s / ("sweep" + evil + ".yaml");
+    plan.name = "name" + evil;
+    plan.out_dir = s / ("out" + evil);
+    SweepRun r;
+    r.base = s / ("base" + evil + ".yaml");
+    r.base_stem = "base" + evil;
+    r.setting = "set" + evil;
+    r.seed = 4;
+    r.dir = (fs::path(plan.out_dir) / r.base_stem / r.setting / "seed_4").string();
+    r.overrides = {{"agent.note", "'; touch PWNED; echo '"}, {"train.list", "[1, 2]"}};
+    plan.runs = {r, r};
+    plan.runs[1].seed = 5;
+    plan.runs[1].dir = (fs::path(plan.out_dir) / r.base_stem / r.setting / "seed_5").string();
+    binary = s / ("bin" + evil + "/aacher");
+    cwd = s / ("work" + evil);
+  }
+  std::string script() const { return batch_script(plan, slurm, binary, {0, 1}, cwd); }
+};
+
+// The ConfigError batch_script() throws for the plan, or "(accepted)".
+std::string refusal(const HostilePlan &h) {
+  try {
+    h.script();
+  } catch (const ConfigError &e) {
+    return e.what();
+  }
+  return "(accepted)";
+}
+
+}  // namespace
+
+// A newline in any name or path that goes into the batch script would end its line there and start a command of
+// its own, run by bash on the cluster: every control character is refused, naming the field. Every other character
+// is quoted, so that sbatch reads exactly the expected #SBATCH options (slurm_script_check.hpp) and bash (bash -n,
+// then the script run with a recording aacher) exactly each run's folder and arguments.
+TEST(SlurmDryRun, HostileNamesAreRefusedOrQuoted) {
+  Scratch s;
+  write(s / "base.yaml", "seed: 1\nenv:\n  id: FakeEnv\n");
+  write(s / "sweep.yaml", "name: t\nout_dir: \"" + (s / "out") + "\\ntouch PWNED\"\nbases: [base.yaml]\nseeds: 1\n");
+  SweepOptions o = options(s / "sweep.yaml", 1);
+  o.dry_run = true;
+  o.slurm.enabled = true;
+  ::testing::internal::CaptureStdout();
+  try {
+    submit_slurm(o);
+    ADD_FAILURE() << "the batch script of out_dir 'out\\ntouch PWNED' was written";
+  } catch (const ConfigError &e) {
+    EXPECT_NE(std::string(e.what()).find("--slurm: out_dir \"" + (s / "out") + "\\ntouch PWNED\" has a control "
+                                         "character (\"\\n\" at byte " + std::to_string((s / "out").size()) + ")"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(::testing::internal::GetCapturedStdout(), "");
+
+  const HostilePlan good(s);
+  using Edit = std::function<void(HostilePlan &)>;
+  const std::vector<std::pair<std::string, Edit>> fields = {
+      {"the sweep file", [](HostilePlan &h) { h.plan.file += "\n"; }},
+      {"the sweep's name", [](HostilePlan &h) { h.plan.name += "\r"; }},
+      {"out_dir", [](HostilePlan &h) { h.plan.out_dir += "\x1b[2J"; }},
+      {"base config", [](HostilePlan &h) { h.plan.runs[1].base += "\n"; }},
+      {"base name", [](HostilePlan &h) { h.plan.runs[0].base_stem += "\t"; }},
+      {"setting name", [](HostilePlan &h) { h.plan.runs[0].setting += "\n"; }},
+      {"setting '" + good.plan.runs[0].setting + "': the key", [](HostilePlan &h) { h.plan.runs[0].overrides[0].key += "\n"; }},
+      {"setting '" + good.plan.runs[0].setting + "': the value of train.list",
+       [](HostilePlan &h) { h.plan.runs[0].overrides[1].value += "\n"; }},
+      {"the run folder", [](HostilePlan &h) { h.plan.runs[1].dir += "\x7f"; }},
+      {"--partition", [](HostilePlan &h) { h.slurm.partition += "\n"; }},
+      {"--time", [](HostilePlan &h) { h.slurm.time += "\n"; }},
+      {"--sbatch-arg", [](HostilePlan &h) { h.slurm.sbatch_args[1] += "\ntouch PWNED"; }},
+      {"the working directory", [](HostilePlan &h) { h.cwd += "\n"; }},
+      {"the aacher binary", [](HostilePlan &h) { h.binary += "\n"; }},
+  };
+  for (const auto &[field, edit] : fields) {
+    HostilePlan h = good;
+    edit(h);
+    EXPECT_EQ(refusal(h).rfind("--slurm: " + field + " \"", 0), 0u) << field << ": " << refusal(h);
+    EXPECT_NE(refusal(h).find("has a control character"), std::string::npos) << refusal(h);
+  }
+  HostilePlan het = good;  // sbatch would start another job component at this line
+  het.slurm.sbatch_args.push_back("--comment=HetJob");
+  EXPECT_NE(refusal(het).find("--slurm: --sbatch-arg \"--comment=HetJob\" has 'hetjob' in it"), std::string::npos)
+      << refusal(het);
+  for (const char *bad : {"account=abc", "--", "-", "--9x", "-A ", "--a b=c"}) {
+    HostilePlan h = good;
+    h.slurm.sbatch_args = {bad};
+    EXPECT_NE(refusal(h).find("expected one sbatch option"), std::string::npos) << bad << ": " << refusal(h);
+  }
+
+  // Accepted: the structure holds, bash reads the script, and run it passes the arguments exactly.
+  const std::string script = good.script();
+  EXPECT_EQ(slurm_check::check_batch_script(script, good.plan, good.slurm, good.binary, {0, 1}, good.cwd), "")
+      << script;
+  write(s / "job.sh", script);
+  EXPECT_EQ(std::system(("bash -n '" + (s / "job.sh") + "'").c_str()), 0) << script;
+  write(good.binary, "#!/bin/sh\nfor a in \"$@\"; do printf '%s\\n' \"$a\"; done > \"$ARGS_FILE\"\n");
+  ASSERT_EQ(::chmod(good.binary.c_str(), 0755), 0);
+  for (size_t k : {0, 1}) {
+    const std::string cmd = "cd '" + s.path().string() + "' && ARGS_FILE='" + (s / "args") +
+                            "' SLURM_ARRAY_JOB_ID=7 SLURM_ARRAY_TASK_ID=" + std::to_string(k) + " bash job.sh";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    std::string want;
+    for (const std::string &a : train_args(good.plan.runs[k], RunState::start)) want += a + "\n";
+    EXPECT_EQ(read(s / "args"), want);
+    EXPECT_TRUE(fs::exists(fs::path(good.plan.runs[k].dir) / "stdout.log"));
+  }
+  for (const auto &e : fs::recursive_directory_iterator(s.path()))
+    EXPECT_NE(e.path().filename(), "PWNED") << e.path();
 }

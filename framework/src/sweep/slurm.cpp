@@ -10,6 +10,8 @@
 #include <optional>
 #include <sstream>
 
+#include <fmt/format.h>
+
 #include "aacher/file_io.hpp"
 #include "common/config_error.hpp"
 #include "common/text.hpp"
@@ -72,43 +74,142 @@ std::string array_ranges(const std::vector<size_t> &indices) {
   return out;
 }
 
-void check_options(const SweepOptions &o, const std::string &cwd) {
-  const SlurmOptions &s = o.slurm;
-  if (s.cpus_per_run < 1) throw ConfigError("--cpus-per-run " + std::to_string(s.cpus_per_run) + ": expected at least 1");
-  if (has_space(s.partition)) throw ConfigError("--partition '" + s.partition + "': a partition name has no spaces");
-  if (has_space(s.time)) throw ConfigError("--time '" + s.time + "': expected a Slurm time such as 2:00:00 or 1-12");
-  for (const std::string &a : s.sbatch_args)
-    if (a.empty() || a[0] != '-' || a.find('\n') != std::string::npos)
-      throw ConfigError("--sbatch-arg '" + a + "': expected one sbatch option, e.g. --sbatch-arg=--account=abc");
-  if (has_space(cwd))
-    throw ConfigError("the working directory '" + cwd + "' has a space, which an #SBATCH line cannot hold");
+bool is_control(unsigned char c) { return c < 0x20 || c == 0x7f; }
+
+// A value for a message: in double quotes, control characters written as \n, \t or \xNN.
+std::string visible(const std::string &s) {
+  std::string out = "\"";
+  for (unsigned char c : s) {
+    if (c == '\n') out += "\\n";
+    else if (c == '\t') out += "\\t";
+    else if (c == '\r') out += "\\r";
+    else if (is_control(c)) out += fmt::format("\\x{:02x}", unsigned(c));
+    else if (c == '"' || c == '\\') out += std::string("\\") + char(c);
+    else out += char(c);
+  }
+  return out + "\"";
 }
 
-// The batch script of the runs `indices` of the plan.
-std::string batch_script(const SweepPlan &plan, const SweepOptions &o, const std::string &binary,
+// Every value the batch script holds is free of control characters: a newline would end its #SBATCH or comment
+// line and start a command of its own, run by bash on the cluster.
+void check_script_value(const std::string &what, const std::string &value) {
+  for (size_t k = 0; k < value.size(); ++k)
+    if (is_control(static_cast<unsigned char>(value[k])))
+      throw ConfigError("--slurm: " + what + " " + visible(value) + " has a control character (" +
+                        visible(value.substr(k, 1)) + " at byte " + std::to_string(k) +
+                        "), which a Slurm batch script cannot hold");
+}
+
+// An #SBATCH value (of `what`, for the message): in double quotes, with ", \ and # escaped (sbatch reads a
+// backslash-escaped character as it is, and an unescaped # as the start of a comment). sbatch starts another
+// component of a heterogeneous job at a line with "hetjob" (or "packjob") anywhere in it: such a value is refused.
+std::string sbatch_quote(const std::string &what, const std::string &v) {
+  check_script_value(what, v);
+  std::string lower = v;
+  for (char &c : lower) c = char(std::tolower(static_cast<unsigned char>(c)));
+  for (const char *word : {"hetjob", "packjob"})
+    if (lower.find(word) != std::string::npos)
+      throw ConfigError("--slurm: " + what + " " + visible(v) + " has '" + word +
+                        "' in it, which sbatch reads in an #SBATCH line as the start of another job component");
+  std::string out = "\"";
+  for (char c : v) {
+    if (c == '"' || c == '\\' || c == '#') out += '\\';
+    out += c;
+  }
+  return out + "\"";
+}
+
+// Slurm expands %A, %a, ... in --output: a % of the path itself is written %%.
+std::string output_pattern_path(const std::string &path) {
+  std::string out;
+  for (char c : path) out += c == '%' ? std::string("%%") : std::string(1, c);
+  return out;
+}
+
+bool option_name_char(char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_'; }
+
+// One --sbatch-arg as an #SBATCH line: --name, --name=VALUE, -X, -X VALUE or -XVALUE, the value quoted.
+std::string sbatch_arg_line(const std::string &a) {
+  auto refuse = [&] {
+    throw ConfigError("--sbatch-arg " + visible(a) +
+                      ": expected one sbatch option, --name, --name=VALUE, -X or -X VALUE, e.g. "
+                      "--sbatch-arg=--account=abc");
+  };
+  (void)sbatch_quote("--sbatch-arg", a);  // its checks, on the whole option
+  if (a.size() >= 3 && a.compare(0, 2, "--") == 0) {
+    const size_t eq = a.find('=');
+    const std::string name = a.substr(0, eq);
+    if (!std::isalpha(static_cast<unsigned char>(name[2])) || !std::all_of(name.begin() + 2, name.end(), option_name_char))
+      refuse();
+    return "#SBATCH " + name + (eq == std::string::npos ? "" : "=" + sbatch_quote("--sbatch-arg", a.substr(eq + 1))) +
+           "\n";
+  }
+  if (a.size() >= 2 && a[0] == '-' && std::isalpha(static_cast<unsigned char>(a[1]))) {
+    if (a.size() == 2) return "#SBATCH " + a + "\n";
+    const std::string value = a.substr(a[2] == ' ' ? 3 : 2);
+    if (value.empty()) refuse();
+    return "#SBATCH " + a.substr(0, 2) + " " + sbatch_quote("--sbatch-arg", value) + "\n";
+  }
+  refuse();
+  return "";
+}
+
+void check_options(const SlurmOptions &s, const std::string &cwd) {
+  if (s.cpus_per_run < 1) throw ConfigError("--cpus-per-run " + std::to_string(s.cpus_per_run) + ": expected at least 1");
+  check_script_value("--partition", s.partition);
+  check_script_value("--time", s.time);
+  check_script_value("the working directory", cwd);
+  if (has_space(s.partition)) throw ConfigError("--partition '" + s.partition + "': a partition name has no spaces");
+  if (has_space(s.time)) throw ConfigError("--time '" + s.time + "': expected a Slurm time such as 2:00:00 or 1-12");
+  for (const std::string &a : s.sbatch_args) sbatch_arg_line(a);
+}
+
+// The plan's names and paths that go into the script, each checked with the field it came from.
+void check_plan(const SweepPlan &plan, const std::string &binary, const std::vector<size_t> &indices) {
+  check_script_value("the sweep file", plan.file);
+  check_script_value("the sweep's name", plan.name);
+  check_script_value("out_dir", plan.out_dir);
+  check_script_value("the aacher binary", binary);
+  for (size_t k : indices) {
+    const SweepRun &r = plan.runs[k];
+    check_script_value("base config", r.base);
+    check_script_value("base name", r.base_stem);
+    check_script_value("setting name", r.setting);
+    for (const SweepOverride &o : r.overrides) {
+      check_script_value("setting '" + r.setting + "': the key", o.key);
+      check_script_value("setting '" + r.setting + "': the value of " + o.key, o.value);
+    }
+    check_script_value("the run folder", r.dir);
+  }
+}
+
+}  // namespace
+
+std::string batch_script(const SweepPlan &plan, const SlurmOptions &s, const std::string &binary,
                          const std::vector<size_t> &indices, const std::string &cwd) {
-  const SlurmOptions &s = o.slurm;
+  check_options(s, cwd);
+  check_plan(plan, binary, indices);
   int ranks = 1;
   for (size_t k : indices) ranks = std::max(ranks, plan.runs[k].ranks);
   std::string name = "aacher-" + plan.name;
   std::replace_if(name.begin(), name.end(), [](unsigned char c) { return std::isspace(c); }, '_');
   const std::string log_dir = (fs::absolute(plan.out_dir) / "slurm").lexically_normal().string();
   std::string t = "#!/bin/bash\n";
-  t += "#SBATCH --job-name=" + name + "\n";
+  t += "#SBATCH --job-name=" + sbatch_quote("the sweep's name", name) + "\n";
   t += "#SBATCH --array=" + array_ranges(indices) + (s.max_running > 0 ? "%" + std::to_string(s.max_running) : "") + "\n";
   t += "#SBATCH --ntasks=" + std::to_string(ranks) + "\n";
   t += "#SBATCH --cpus-per-task=" + std::to_string(s.cpus_per_run) + "\n";
-  t += "#SBATCH --chdir=" + cwd + "\n";
-  t += "#SBATCH --output=" + log_dir + "/%A_%a.out\n";
+  t += "#SBATCH --chdir=" + sbatch_quote("the working directory", cwd) + "\n";
+  t += "#SBATCH --output=" + sbatch_quote("out_dir", output_pattern_path(log_dir) + "/%A_%a.out") + "\n";
   t += "#SBATCH --open-mode=append\n";
   t += std::string("#SBATCH ") + (s.requeue ? "--requeue" : "--no-requeue") + "\n";
-  if (!s.partition.empty()) t += "#SBATCH --partition=" + s.partition + "\n";
-  if (!s.time.empty()) t += "#SBATCH --time=" + s.time + "\n";
-  for (const std::string &a : s.sbatch_args) t += "#SBATCH " + a + "\n";
+  if (!s.partition.empty()) t += "#SBATCH --partition=" + sbatch_quote("--partition", s.partition) + "\n";
+  if (!s.time.empty()) t += "#SBATCH --time=" + sbatch_quote("--time", s.time) + "\n";
+  for (const std::string &a : s.sbatch_args) t += sbatch_arg_line(a);
   t += "# " + shell_line({"aacher", "sweep", plan.file, "--slurm"}) + ": one array task per run of the sweep, the\n"
        "# task id being the run's index. A task resumes its run when the run folder has a config.yaml (a requeued\n"
        "# or cancelled task, a re-submitted sweep; without a checkpoint it starts again at epoch 0), else starts it.\n"
-       "# The run's output goes to its folder's stdout.log; this script's own to " + log_dir + "/.\n";
+       "# The run's output goes to its folder's stdout.log; this script's own to " + shell_line({log_dir}) + "/.\n";
   t += "set -eu\n";
   t += "aacher=" + shell_line({binary}) + "\n";
   t += "ranks=1\n";
@@ -132,6 +233,8 @@ std::string batch_script(const SweepPlan &plan, const SweepOptions &o, const std
   t += "exec \"$aacher\" \"${cmd[@]}\" >> \"$dir/stdout.log\" 2>&1\n";
   return t;
 }
+
+namespace {
 
 std::string working_directory() {
   std::error_code ec;
@@ -209,9 +312,12 @@ void record_submission(const SweepPlan &plan, const nlohmann::json &earlier,
 
 int submit_slurm(const SweepOptions &o) {
   const std::string cwd = working_directory();
-  check_options(o, cwd);
+  check_options(o.slurm, cwd);  // before the sweep file is read: bad options are said first
   const SweepPlan plan = load_sweep(o);
   const std::string binary = aacher_executable(o.aacher_binary);
+  std::vector<size_t> every(plan.runs.size());
+  for (size_t k = 0; k < every.size(); ++k) every[k] = k;
+  check_plan(plan, binary, every);  // before anything is said or written
   // A local sweep on the folder would start the runs this submits; the lock is held until sbatch has them.
   std::optional<FolderLock> lock;
   if (!o.dry_run) lock.emplace(plan.out_dir);
@@ -252,7 +358,7 @@ int submit_slurm(const SweepOptions &o) {
     std::fprintf(stderr, "aacher sweep: nothing to submit\n");
     return 0;
   }
-  const std::string script = batch_script(plan, o, binary, indices, cwd);
+  const std::string script = batch_script(plan, o.slurm, binary, indices, cwd);
   if (o.dry_run) {
     std::fputs(script.c_str(), stdout);
     return 0;
