@@ -794,6 +794,108 @@ TEST(Hardware, ARunWhoseHardwareKeepsFailingStopsWithItsLastCheckpointIntact) {
   EXPECT_EQ(read_latest(x.run_dir), "epoch_0002");
 }
 
+// A persistent fault (every step a protective stop, reported as a truncation with a "reason") makes every
+// hardware episode a failed one: the run stops after max_failed_episodes of them, its last checkpoint intact,
+// instead of running to the end with one stop per episode. Test episodes ended by a fault are skipped alike.
+TEST(Hardware, EpisodesEndedByAFaultCountAsFailed) {
+  Experiment x = with_hardware("run");
+  x.hw_in.max_failed_episodes = 3;
+  x.hw_set = {{"fault_from_step", 1}};
+  std::string err;
+  EXPECT_EQ(capture_stderr([&] { return x.train(); }, err), 1);
+  EXPECT_NE(err.find("epoch 1/3 cycle 1 hardware training episode 1 skipped (1 of hardware.max_failed_episodes 3): "
+                     "env 'ExpPoint' instance 0: episode ended by a fault at step 1 of 12: protective stop "
+                     "(fault_from_step)"), std::string::npos) << err;
+  EXPECT_NE(err.find("4 hardware episodes failed, more than hardware.max_failed_episodes 3; the last, epoch 2/3 "
+                     "cycle 1 hardware training episode 1"), std::string::npos) << err;
+  ASSERT_EQ(progress_of(x.run_dir).rows.size(), 1u);
+  const CsvTable t = progress_of(x.run_dir);
+  EXPECT_EQ(t.rows[0][column(t, "train/episode")], "3");  // the sim episodes only: the faulted ones are not stored
+  EXPECT_EQ(read_latest(x.run_dir), "epoch_0000");
+
+  Experiment tests = with_hardware("tests");
+  tests.hw_in.share = 0;
+  tests.hw_in.evaluate = "each_epoch";
+  tests.hw_in.test_episodes = 1;
+  tests.hw_in.max_failed_episodes = 5;
+  tests.hw_set = {{"fault_from_step", 20}};  // the second test episode (12 steps each) on
+  ASSERT_EQ(capture_stderr([&] { return tests.train(); }, err), 0) << err;
+  EXPECT_NE(err.find("epoch 2/3 hardware test episode skipped (1 of hardware.max_failed_episodes 5): env 'ExpPoint' "
+                     "instance 0: episode ended by a fault at step 8 of 12"), std::string::npos) << err;
+  const CsvTable tt = progress_of(tests.run_dir);
+  ASSERT_EQ(tt.rows.size(), 3u);
+  EXPECT_NE(tt.rows[0][column(tt, "hardware/success_rate")], "nan");
+  EXPECT_EQ(tt.rows[1][column(tt, "hardware/success_rate")], "nan");  // its one episode was skipped
+}
+
+// A run folder must be one of its own, refused before anything is written: the root of the file system, the
+// home folder, a folder of other files; and a symbolic link for checkpoints/ is never followed (a fresh start
+// deletes the checkpoints it finds there).
+TEST(Train, RefusesARunFolderThatIsNotOneOfItsOwn) {
+  auto listing = [](const fs::path &dir) {
+    std::set<std::string> out;
+    for (const auto &e : fs::directory_iterator(dir)) out.insert(e.path().filename().string());
+    return out;
+  };
+  Experiment x;
+  std::string err;
+  const std::set<std::string> root_before = listing("/");
+  x.run_dir = "/";
+  EXPECT_EQ(capture_stderr([&] { return x.train(); }, err), 2);
+  EXPECT_NE(err.find("run_dir '/': it is the root of the file system"), std::string::npos) << err;
+  const std::set<std::string> root_after = listing("/");
+  for (const char *made : {"config.yaml", "progress.csv", "log.txt", "machine.txt", "checkpoints"})
+    if (!root_before.count(made) && root_after.count(made)) {  // a run written into / (as root): cleaned up
+      ADD_FAILURE() << "/" << made << " was written";
+      fs::remove_all(fs::path("/") / made);
+    }
+
+  const fs::path home = work_dir("home");
+  fs::create_directories(home / "notes");
+  std::ofstream(home / "todo.txt") << "mine\n";
+  const char *old_home = std::getenv("HOME");
+  const std::string saved_home = old_home ? old_home : "";
+  setenv("HOME", home.c_str(), 1);
+  x.run_dir = home.string();
+  EXPECT_EQ(capture_stderr([&] { return x.train(); }, err), 2);
+  if (old_home) setenv("HOME", saved_home.c_str(), 1); else unsetenv("HOME");
+  EXPECT_NE(err.find("it is the home folder"), std::string::npos) << err;
+  EXPECT_EQ(listing(home), (std::set<std::string>{"notes", "todo.txt"}));
+
+  x.run_dir = (home / "notes").string();  // not home, but a folder of other files
+  std::ofstream(home / "notes" / "a.txt") << "mine\n";
+  EXPECT_EQ(capture_stderr([&] { return x.train(); }, err), 2);
+  EXPECT_NE(err.find("it is a folder that holds other files than a run's (a.txt) and no config.yaml"),
+            std::string::npos) << err;
+  EXPECT_EQ(listing(home / "notes"), (std::set<std::string>{"a.txt"}));
+
+  // What a start cut short leaves (log.txt, an empty checkpoints/) and an empty folder are run folders.
+  x.run_dir = work_dir("cut_short");
+  fs::create_directories(fs::path(x.run_dir) / "checkpoints");
+  std::ofstream(fs::path(x.run_dir) / "log.txt") << "started\n";
+  EXPECT_EQ(capture_stderr([&] { return x.train(); }, err), 0) << err;
+  x.run_dir = work_dir("empty");
+  fs::create_directories(x.run_dir);
+  EXPECT_EQ(capture_stderr([&] { return x.train(); }, err), 0) << err;
+
+  // checkpoints/ a link to another run's: refused, and that run's checkpoints stay.
+  Experiment other;
+  other.run_dir = work_dir("other");
+  ASSERT_EQ(other.train(), 0);
+  std::map<std::string, std::string> kept;  // every file of the other run's checkpoints, with its bytes
+  for (const auto &e : fs::directory_iterator(checkpoints_dir(other.run_dir)))
+    kept[e.path().filename().string()] = aacher::read_file(e.path().string());
+  x.run_dir = work_dir("linked");
+  fs::create_directories(x.run_dir);
+  fs::create_directory_symlink(checkpoints_dir(other.run_dir), checkpoints_dir(x.run_dir));
+  EXPECT_EQ(capture_stderr([&] { return x.train(); }, err), 2);
+  EXPECT_NE(err.find("its checkpoints/ is a symbolic link, which aacher never follows"), std::string::npos) << err;
+  std::map<std::string, std::string> now;
+  for (const auto &e : fs::directory_iterator(checkpoints_dir(other.run_dir)))
+    now[e.path().filename().string()] = aacher::read_file(e.path().string());
+  EXPECT_TRUE(now == kept) << "the other run's checkpoints were changed";
+}
+
 TEST(Eval, RunsTestEpisodesFromACheckpoint) {
   Experiment x;
   x.run_dir = work_dir("run");
@@ -854,6 +956,39 @@ int wait_exit(pid_t pid) {
   int status = 0;
   if (waitpid(pid, &status, 0) != pid) return -1;
   return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+// How the process ended within `seconds` ("exit 143", "killed by signal 15"), or "still running" (then killed).
+std::string wait_ending(pid_t pid, double seconds) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  int status = 0;
+  while (waitpid(pid, &status, WNOHANG) == 0) {
+    if (std::chrono::steady_clock::now() > deadline) {
+      kill(pid, SIGKILL);
+      waitpid(pid, &status, 0);
+      return "still running";
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return WIFEXITED(status) ? "exit " + std::to_string(WEXITSTATUS(status))
+                           : "killed by signal " + std::to_string(WTERMSIG(status));
+}
+
+// Waits until progress.csv in `run` has `rows` rows (at most 30 s).
+void wait_for_rows(const std::string &run, size_t rows) {
+  const std::string csv = (fs::path(run) / "progress.csv").string();
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (fs::exists(csv) && read_csv(csv).rows.size() >= rows) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+}
+
+size_t lines_of(const std::string &path) {
+  std::ifstream f(path);
+  size_t n = 0;
+  for (std::string line; std::getline(f, line);) ++n;
+  return n;
 }
 
 // The SIGKILL tests' run, written to <dir>/exp.yaml (its path returned): ExpPoint sleeping step_delay_us per step,
@@ -955,6 +1090,89 @@ TEST(Cli, SigkillMidEpochThenResumeGivesTheSameCsv) {
   ASSERT_GT(pid, 0);
   EXPECT_EQ(wait_exit(pid), 0) << log_text();
   EXPECT_NE(log_text().find("test/success_rate "), std::string::npos);
+#endif
+}
+
+// SIGTERM mid-epoch: every env is destroyed (a hardware env's destroy stops its arm), the process exits with
+// 128 + 15 on its own, the run folder holds the last complete epoch (its progress.csv rows and checkpoint agree)
+// and `--resume` ends as an uninterrupted run.
+TEST(Cli, SigtermMidEpochStopsTheEnvsAndLeavesAResumableRun) {
+#ifndef EXP_AACHER_BIN
+  GTEST_SKIP() << "the aacher binary is not built in this tree";
+#else
+  const std::string dir = work_dir("cli");
+  const std::string config = write_sigkill_config(dir, 5, 2000);
+  const std::string destroyed = (fs::path(dir) / "destroyed").string();
+  const std::string whole = (fs::path(dir) / "whole").string(), stopped = (fs::path(dir) / "stopped").string();
+  const std::string log = (fs::path(dir) / "aacher.log").string();
+  auto log_text = [&] { return aacher::read_file(log); };
+  pid_t pid = spawn_aacher({"train", config, "--run-dir", whole}, log);
+  ASSERT_GT(pid, 0);
+  ASSERT_EQ(wait_exit(pid), 0) << log_text();
+
+  pid = spawn_aacher({"train", config, "--run-dir", stopped, "--set", "env.destroy_log=" + destroyed}, log);
+  ASSERT_GT(pid, 0);
+  wait_for_rows(stopped, 2);
+  std::this_thread::sleep_for(std::chrono::milliseconds(120));
+  kill(pid, SIGTERM);
+  ASSERT_EQ(wait_ending(pid, 20), "exit 143") << log_text();
+  EXPECT_EQ(lines_of(destroyed), 2u) << "both env instances destroyed";
+  EXPECT_NE(log_text().find("train: stopped by SIGTERM (exit status 143)"), std::string::npos) << log_text();
+  EXPECT_NE(log_text().find("train: stopped before its end; its last checkpoint '"), std::string::npos) << log_text();
+  const size_t rows = progress_of(stopped).rows.size();
+  ASSERT_GE(rows, 2u);
+  ASSERT_LT(rows, 5u) << "the run finished before the signal";
+  EXPECT_EQ(read_latest(stopped), checkpoint_stem(int64_t(rows) - 1));  // the CSV and the checkpoint agree
+
+  pid = spawn_aacher({"train", "--resume", stopped}, log);
+  ASSERT_GT(pid, 0);
+  ASSERT_EQ(wait_exit(pid), 0) << log_text();
+  EXPECT_EQ(reproducible(progress_of(stopped)), reproducible(progress_of(whole))) << log_text();
+#endif
+}
+
+// A step that blocks (a robot that does not answer) ends when SIGTERM comes: the host interrupts the env through
+// its aacher.interrupt/1 extension. A second signal exits at once, even while an env's destroy still takes its
+// time.
+TEST(Cli, SigtermEndsABlockedStepAndASecondSignalExitsAtOnce) {
+#ifndef EXP_AACHER_BIN
+  GTEST_SKIP() << "the aacher binary is not built in this tree";
+#else
+  const std::string dir = work_dir("cli");
+  const std::string config = write_sigkill_config(dir, 5, 0);
+  const std::string destroyed = (fs::path(dir) / "destroyed").string();
+  const std::string log = (fs::path(dir) / "aacher.log").string();
+  auto log_text = [&] { return aacher::read_file(log); };
+  // Instance 0 steps 60 times an epoch (4 cycles and one test episode of 12 steps): its step 70, in epoch 2, blocks
+  // for up to 60 s unless interrupted.
+  const std::string blocked = (fs::path(dir) / "blocked").string();
+  pid_t pid = spawn_aacher(
+      {"train", config, "--run-dir", blocked, "--set", "env.block_step=70", "--set", "env.destroy_log=" + destroyed},
+      log);
+  ASSERT_GT(pid, 0);
+  wait_for_rows(blocked, 1);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const auto t0 = std::chrono::steady_clock::now();
+  kill(pid, SIGTERM);
+  ASSERT_EQ(wait_ending(pid, 20), "exit 143") << log_text();
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 5.0);
+  EXPECT_EQ(lines_of(destroyed), 2u);
+
+  // The first SIGTERM during the run, the second while the envs' destroy sleeps (a slow hardware stop).
+  fs::remove(destroyed);
+  pid = spawn_aacher({"train", config, "--run-dir", (fs::path(dir) / "twice").string(), "--set",
+                      "env.destroy_delay_ms=30000", "--set", "env.destroy_log=" + destroyed},
+                     log);
+  ASSERT_GT(pid, 0);
+  wait_for_rows((fs::path(dir) / "twice").string(), 1);
+  kill(pid, SIGTERM);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const auto t1 = std::chrono::steady_clock::now();
+  kill(pid, SIGTERM);
+  EXPECT_EQ(wait_ending(pid, 20), "exit 143") << log_text();
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count(), 2.0);
+  EXPECT_FALSE(fs::exists(destroyed)) << "the second signal did not wait for destroy()";
+  EXPECT_NE(log_text().find("aacher: a second signal: exiting at once"), std::string::npos) << log_text();
 #endif
 }
 
