@@ -18,6 +18,8 @@ set_source_files_properties(src/kernels/kernels_avx2.cpp PROPERTIES COMPILE_OPTI
 set_source_files_properties(src/kernels/kernels_avx512.cpp PROPERTIES
   COMPILE_OPTIONS "-mavx512f;-mavx512bw;-mavx512dq;-mavx512vl;-mavx512bf16;-mavx2;-mfma;-Wno-uninitialized")
 # (GCC 12's own AVX-512 headers trip -Wuninitialized: `__m512 __Y = __Y;` in _mm512_undefined_*.)
+# Adam's loop uses the vector sqrt only without errno (std::sqrt sets it).
+set_source_files_properties(src/adam.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
 add_library(aacher::learning ALIAS aacher_learning)
 set_target_properties(aacher_learning PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(aacher_learning PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

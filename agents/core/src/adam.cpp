@@ -1,6 +1,5 @@
 #include "aacher/learning/adam.hpp"
 
-#include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
 
@@ -29,14 +28,18 @@ float Adam::begin_step() {
 }
 
 void Adam::apply(float *params, const float *grad, size_t begin, size_t end, float a) {
-  // Eigen arrays: vectorised sqrt (a plain loop with std::sqrt is not, because of errno).
-  using Arr = Eigen::Map<Eigen::ArrayXf>;
-  const Eigen::Index n = Eigen::Index(end - begin);
-  Arr mi(m.data() + begin, n), vi(v.data() + begin, n), p(params + begin, n);
-  Eigen::Map<const Eigen::ArrayXf> g(grad + begin, n);
-  mi = beta1 * mi + (1.0f - beta1) * g;
-  vi = beta2 * vi + (1.0f - beta2) * g.square();
-  p -= a * mi / (vi.sqrt() + eps);
+  // One pass, vectorised (sqrt and division are exactly rounded, so the bits are those of a scalar loop; this
+  // file is built with -fno-math-errno so the compiler may use the vector sqrt).
+  const float b1 = beta1, c1 = 1.0f - beta1, b2 = beta2, c2 = 1.0f - beta2, e = eps;
+  float *__restrict mm = m.data(), *__restrict vv = v.data(), *__restrict p = params;
+  const float *__restrict g = grad;
+  for (size_t i = begin; i < end; ++i) {
+    const float mi = b1 * mm[i] + c1 * g[i];
+    const float vi = b2 * vv[i] + c2 * (g[i] * g[i]);
+    mm[i] = mi;
+    vv[i] = vi;
+    p[i] -= a * mi / (std::sqrt(vi) + e);
+  }
 }
 
 void Adam::update(float *params, const float *grad, ThreadPool *pool) {
