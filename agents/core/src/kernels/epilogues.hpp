@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <cstdlib>
 #include <new>
+#include <type_traits>
 
 #include "kernels.hpp"
 
@@ -50,101 +51,149 @@ struct Epilogues {
   using V = typename T::V;
   static constexpr int W = T::W;
   static constexpr int NR = T::NR;
+  // The LayerNorm backward takes a panel in groups of at most 4 columns: each row-sum vector is a chain over a
+  // group's columns, and short chains let the CPU overlap the rows (about 2x faster than in groups of 12; the
+  // same bits, as the columns stay in order).
+  static constexpr int kBackwardGroup = NR < 4 ? NR : 4;
 
-
-  static V load_part(const float *p, long i, long m) { return i + W <= m ? T::load(p + i) : T::load_n(p + i, int(m - i)); }
-  static void store_part(float *p, long i, long m, V v) {
-    if (i + W <= m)
-      T::store(p + i, v);
-    else
-      T::store_n(p + i, v, int(m - i));
+  // The loops below run f(i, std::false_type) on every whole vector of rows and f(i, std::true_type) on the
+  // partial last one, so the main loop has no masks or branches; ld/st take that flag.
+  template <class F>
+  [[gnu::always_inline]] static void for_rows(long m, F &&f) {
+    long i = 0;
+    for (; i + W <= m; i += W) f(i, std::false_type{});
+    if (i < m) f(i, std::true_type{});
   }
+  template <class Tail>
+  [[gnu::always_inline]] static V ld(const float *p, long i, long m, Tail) {
+    if constexpr (Tail::value)
+      return T::load_n(p + i, int(m - i));
+    else
+      return T::load(p + i);
+  }
+  template <class Tail>
+  [[gnu::always_inline]] static void st(float *p, long i, long m, V v, Tail) {
+    if constexpr (Tail::value)
+      T::store_n(p + i, v, int(m - i));
+    else
+      T::store(p + i, v);
+  }
+
+  // Every pointer an epilogue uses is copied into a local first: a vector store may alias anything, so
+  // fields read through g or e would be reloaded after each one.
 
   // The LayerNorm epilogues work on a panel's N columns together: their reductions are N independent chains.
   template <int N>
   static void layernorm_relu(const Gemm &g, const Epi &e, long j0) {
-    const long m = g.m;
-    float *col[N];
+    const long m = g.m, ldc = g.ldc;
+    const float *const gain = e.gain, *const beta = e.beta;
+    float *const rstd = e.rstd + j0;
+    float *col[N], *xh[N];
     V s[N], mean[N], rv[N];
 #pragma GCC unroll 16
-    for (int j = 0; j < N; ++j) col[j] = g.c + (j0 + j) * g.ldc, s[j] = T::zero();
-    for (long i = 0; i < m; i += W)
+    for (int j = 0; j < N; ++j) col[j] = g.c + (j0 + j) * ldc, xh[j] = e.xhat + (j0 + j) * ldc, s[j] = T::zero();
+    for_rows(m, [&](long i, auto tail) {
 #pragma GCC unroll 16
-      for (int j = 0; j < N; ++j) s[j] = T::add(s[j], load_part(col[j], i, m));
+      for (int j = 0; j < N; ++j) s[j] = T::add(s[j], ld(col[j], i, m, tail));
+    });
 #pragma GCC unroll 16
     for (int j = 0; j < N; ++j) mean[j] = T::set1(T::hsum(s[j]) / float(m)), s[j] = T::zero();
-    for (long i = 0; i < m; i += W)
+    for_rows(m, [&](long i, auto tail) {
 #pragma GCC unroll 16
       for (int j = 0; j < N; ++j) {
-        const V d = T::sub(load_part(col[j], i, m), mean[j]);
-        const V dm = i + W <= m ? d : T::keep_n(d, int(m - i));  // lanes past the column must not count
-        s[j] = T::fma(dm, dm, s[j]);
+        V d = T::sub(ld(col[j], i, m, tail), mean[j]);
+        if constexpr (decltype(tail)::value) d = T::keep_n(d, int(m - i));  // lanes past the column must not count
+        s[j] = T::fma(d, d, s[j]);
       }
+    });
 #pragma GCC unroll 16
     for (int j = 0; j < N; ++j) {
       const float r = 1.0f / __builtin_sqrtf(T::hsum(s[j]) / float(m) + aacher::learning::kernels::kLayerNormEps);
-      e.rstd[j0 + j] = r;
+      rstd[j] = r;
       rv[j] = T::set1(r);
     }
-    for (long i = 0; i < m; i += W) {
-      const V gain = load_part(e.gain, i, m), beta = load_part(e.beta, i, m);
+    for_rows(m, [&](long i, auto tail) {
+      const V gn = ld(gain, i, m, tail), bt = ld(beta, i, m, tail);
 #pragma GCC unroll 16
       for (int j = 0; j < N; ++j) {
-        const V xh = T::mul(T::sub(load_part(col[j], i, m), mean[j]), rv[j]);
-        store_part(e.xhat + (j0 + j) * g.ldc, i, m, xh);
-        store_part(col[j], i, m, T::max(T::fma(xh, gain, beta), T::zero()));
+        const V x = T::mul(T::sub(ld(col[j], i, m, tail), mean[j]), rv[j]);
+        st(xh[j], i, m, x, tail);
+        st(col[j], i, m, T::max(T::fma(x, gn, bt), T::zero()), tail);
       }
-    }
+    });
   }
 
-  // Row sums over the columns in order, so the gradient does not depend on the panel size.
-  template <int N>
+  // Row sums over the columns in order, so the gradient does not depend on the panel size. Grad: every column
+  // of the panel adds to the row sums (else none does).
+  template <int N, bool Grad>
   static void layernorm_relu_backward(const Gemm &g, const Epi &e, long j0) {
     const long m = g.m, ldc = g.ldc;
+    const float *const gain = e.gain;
+    float *const d_gain = e.d_gain, *const d_beta = e.d_beta, *const d_bias = e.d_bias;
     float *col[N];
     const float *act[N], *xh[N];
-    bool grad[N];
-    V s1[N], s2[N], m1[N], m2[N], rv[N];
-    bool any_grad = false;
+    V s1[N], s2[N];
+    float m1[N], m2[N], rs[N];
 #pragma GCC unroll 16
     for (int j = 0; j < N; ++j) {
       col[j] = g.c + (j0 + j) * ldc, act[j] = e.act + (j0 + j) * ldc, xh[j] = e.xhat + (j0 + j) * ldc;
-      grad[j] = j0 + j < e.grad_cols;
-      any_grad = any_grad || grad[j];
       s1[j] = s2[j] = T::zero();
     }
-    for (long i = 0; i < m; i += W) {
-      const V gain = load_part(e.gain, i, m);
-      V dgn = any_grad && e.d_gain ? load_part(e.d_gain, i, m) : T::zero();
-      V dbt = any_grad && e.d_beta ? load_part(e.d_beta, i, m) : T::zero();
+    for_rows(m, [&](long i, auto tail) {
+      const V gn = ld(gain, i, m, tail);
+      V dgn = Grad && d_gain ? ld(d_gain, i, m, tail) : T::zero();
+      V dbt = Grad && d_beta ? ld(d_beta, i, m, tail) : T::zero();
 #pragma GCC unroll 16
       for (int j = 0; j < N; ++j) {
-        const V d = T::where_positive(load_part(col[j], i, m), load_part(act[j], i, m));
-        const V x = load_part(xh[j], i, m);
-        if (grad[j]) dgn = T::fma(d, x, dgn), dbt = T::add(dbt, d);
-        const V dg = T::mul(d, gain);
+        const V d = T::where_positive(ld(col[j], i, m, tail), ld(act[j], i, m, tail));
+        const V x = ld(xh[j], i, m, tail);
+        if constexpr (Grad) dgn = T::fma(d, x, dgn), dbt = T::add(dbt, d);
+        const V dg = T::mul(d, gn);
         s1[j] = T::add(s1[j], dg);
         s2[j] = T::fma(dg, x, s2[j]);
-        store_part(col[j], i, m, dg);
+        st(col[j], i, m, dg, tail);
       }
-      if (any_grad && e.d_gain) store_part(e.d_gain, i, m, dgn);
-      if (any_grad && e.d_beta) store_part(e.d_beta, i, m, dbt);
-    }
+      if (Grad && d_gain) st(d_gain, i, m, dgn, tail);
+      if (Grad && d_beta) st(d_beta, i, m, dbt, tail);
+    });
 #pragma GCC unroll 16
-    for (int j = 0; j < N; ++j) {
-      m1[j] = T::set1(T::hsum(s1[j]) / float(m)), m2[j] = T::set1(T::hsum(s2[j]) / float(m));
-      rv[j] = T::set1(e.rstd[j0 + j]);
-    }
-    for (long i = 0; i < m; i += W) {
-      V dbs = any_grad && e.d_bias ? load_part(e.d_bias, i, m) : T::zero();
+    for (int j = 0; j < N; ++j) m1[j] = T::hsum(s1[j]) / float(m), m2[j] = T::hsum(s2[j]) / float(m), rs[j] = e.rstd[j0 + j];
+    for_rows(m, [&](long i, auto tail) {
+      V dbs = Grad && d_bias ? ld(d_bias, i, m, tail) : T::zero();
 #pragma GCC unroll 16
       for (int j = 0; j < N; ++j) {
-        const V dz = T::mul(T::fnma(load_part(xh[j], i, m), m2[j], T::sub(load_part(col[j], i, m), m1[j])), rv[j]);
-        store_part(col[j], i, m, dz);
-        if (grad[j]) dbs = T::add(dbs, dz);
+        const V dz = T::mul(T::fnma(ld(xh[j], i, m, tail), T::set1(m2[j]), T::sub(ld(col[j], i, m, tail), T::set1(m1[j]))),
+                            T::set1(rs[j]));
+        st(col[j], i, m, dz, tail);
+        if constexpr (Grad) dbs = T::add(dbs, dz);
       }
-      if (any_grad && e.d_bias) store_part(e.d_bias, i, m, dbs);
-    }
+      if (Grad && d_bias) st(d_bias, i, m, dbs, tail);
+    });
+  }
+
+  static void relu(const Gemm &g, long j0, int nr) {
+    const long m = g.m, ldc = g.ldc;
+    float *const c = g.c;
+    for (long j = j0; j < j0 + nr; ++j)
+      for_rows(m, [&](long i, auto tail) { st(c + j * ldc, i, m, T::max(ld(c + j * ldc, i, m, tail), T::zero()), tail); });
+  }
+
+  // Row vector by row vector, so d_bias stays in a register over the panel's columns (added in column order).
+  static void relu_backward(const Gemm &g, const Epi &e, long j0, int nr) {
+    const long m = g.m, ldc = g.ldc;
+    float *const c = g.c + j0 * ldc;
+    const float *const act = e.act + j0 * ldc;
+    float *const d_bias = e.d_bias;
+    const long gc = d_bias ? min_l(nr, e.grad_cols - j0) : 0;  // columns that add to d_bias
+    for_rows(m, [&](long i, auto tail) {
+      V dbs = gc > 0 ? ld(d_bias, i, m, tail) : T::zero();
+      for (long j = 0; j < nr; ++j) {
+        const V d = T::where_positive(ld(c + j * ldc, i, m, tail), ld(act + j * ldc, i, m, tail));
+        st(c + j * ldc, i, m, d, tail);
+        if (j < gc) dbs = T::add(dbs, d);
+      }
+      if (gc > 0) st(d_bias, i, m, dbs, tail);
+    });
   }
 
   template <int N = NR>
@@ -152,29 +201,28 @@ struct Epilogues {
     if constexpr (N > 1) {
       if (nr < N) return layernorm_panel<N - 1>(g, e, j0, nr, backward);
     }
-    if (backward)
-      layernorm_relu_backward<N>(g, e, j0);
-    else
-      layernorm_relu<N>(g, e, j0);
+    if (!backward) return layernorm_relu<N>(g, e, j0);
+    if constexpr (N > kBackwardGroup) {
+      for (long p = j0; p < j0 + N; p += kBackwardGroup)
+        layernorm_panel<kBackwardGroup>(g, e, p, int(min_l(kBackwardGroup, j0 + N - p)), true);
+    } else {
+      const long gc = min_l(N, e.grad_cols - j0);  // the group's columns that add to the row sums: the first gc
+      if (gc >= N) return layernorm_relu_backward<N, true>(g, e, j0);
+      if (gc <= 0) return layernorm_relu_backward<N, false>(g, e, j0);
+      // Split where the gradient columns end (their row sums come first either way).
+      layernorm_panel(g, e, j0, int(gc), true);
+      layernorm_panel(g, e, j0 + gc, int(N - gc), true);
+    }
   }
 
   static void apply(const Gemm &g, const Epi &e, long j0, int nr) {
-    const long m = g.m, ldc = g.ldc;
     switch (e.kind) {
       case Epilogue::none:
         return;
       case Epilogue::relu:
-        for (long j = j0; j < j0 + nr; ++j)
-          for (long i = 0; i < m; i += W) store_part(g.c + j * ldc, i, m, T::max(load_part(g.c + j * ldc, i, m), T::zero()));
-        return;
+        return relu(g, j0, nr);
       case Epilogue::relu_backward:
-        for (long j = j0; j < j0 + nr; ++j)
-          for (long i = 0; i < m; i += W) {
-            const V d = T::where_positive(load_part(g.c + j * ldc, i, m), load_part(e.act + j * ldc, i, m));
-            store_part(g.c + j * ldc, i, m, d);
-            if (j < e.grad_cols && e.d_bias) store_part(e.d_bias, i, m, T::add(load_part(e.d_bias, i, m), d));
-          }
-        return;
+        return relu_backward(g, e, j0, nr);
       case Epilogue::layernorm_relu:
       case Epilogue::layernorm_relu_backward:
         // In panels of at most NR columns (the portable path hands over all columns at once).
