@@ -30,33 +30,65 @@ struct KernBf16 {
     }
   }
 
-  // Bp[p * NR + j] = op(B)(k0 + p, j0 + j), p < kc, j < nr, the other columns 0: the fp32 panel to_pairs reads.
-  static void pack_b_panel(bool tb, const float *b, long ldb, long k0, long kc, long j0, int nr, float *bp) {
-    for (long p = 0; p < kc; ++p)
-      for (int j = 0; j < NR; ++j)
-        bp[p * NR + j] = j >= nr ? 0.0f : tb ? b[(j0 + j) + ldb * (k0 + p)] : b[(k0 + p) + ldb * (j0 + j)];
+  // op(B)'s panel as pairs, in the layout its memory suggests. Untransposed B (its columns contiguous along k):
+  // column-major pairs, column j's at bp + j * ldp, pair q at bp[j * ldp + q]. Transposed B (op(B)'s rows
+  // contiguous): row-major pairs, pair q of column j at bp[q * NR + j]. Either is written with whole vectors (the
+  // buffer has a vector of slack); columns past nr are never read.
+  static void pack_b_cols(const float *b, long ldb, long k0, long kc, long j0, int nr, long ldp, uint32_t *bp) {
+    for (int j = 0; j < nr; ++j) {
+      const float *col = b + (j0 + j) * ldb + k0;
+      for (long p = 0; p < kc; p += 2 * W) {  // past kc the loads read 0, so an odd kc's last pair is (x, 0)
+        const V lo = p + W <= kc ? T::load(col + p) : T::load_n(col + p, int(kc - p));
+        const V hi = p + 2 * W <= kc ? T::load(col + p + W) : T::load_n(col + p + W, int(kc - p > W ? kc - p - W : 0));
+        T::store_i(bp + j * ldp + p / 2, T::bf16_adjacent_pairs(lo, hi));
+      }
+    }
+  }
+  static void pack_bt_rows(const float *b, long ldb, long k0, long kc, long j0, int nr, uint32_t *bp) {
+    static_assert(W >= NR, "a row of the panel fits one vector");
+    for (long q = 0; 2 * q < kc; ++q) {
+      const V even = T::load_n(b + (k0 + 2 * q) * ldb + j0, nr);
+      const V odd = 2 * q + 1 < kc ? T::load_n(b + (k0 + 2 * q + 1) * ldb + j0, nr) : T::zero();
+      T::store_i(bp + q * NR, T::bf16_pairs(even, odd));  // spills into the next row, written after it
+    }
   }
 
+  // ldp > 0: B's pairs column-major with that leading dimension, else row-major (NR per pair).
   template <int N, bool Mask>
-  static void tile_bf16(long pairs, const uint32_t *ap, const uint32_t *bp, float *c, long ldc, int mr, Init init,
-                        const float *bias) {
+  static void tile_bf16(long pairs, const uint32_t *ap, const uint32_t *bp, long ldp, float *c, long ldc, int mr,
+                        Init init, const float *bias) {
     const int m0 = Mask ? (mr < W ? mr : W) : W;
     const int m1 = Mask ? (mr > W ? mr - W : 0) : W;
     V c0[N], c1[N];
     K::template start_tile<N, Mask>(c, ldc, m0, m1, init, bias, c0, c1);
-    for (long q = 0; q < pairs; ++q) {  // the padded A rows are 0: no masked loads
-      const typename T::VI a0 = T::load_i(ap + q * MR), a1 = T::load_i(ap + q * MR + W);
+    if (ldp == 0) {
+      for (long q = 0; q < pairs; ++q) {  // the padded A rows are 0: no masked loads
+        const typename T::VI a0 = T::load_i(ap + q * MR), a1 = T::load_i(ap + q * MR + W);
 #pragma GCC unroll 16
-      for (int j = 0; j < N; ++j) {
-        const typename T::VI b = T::set1_i(bp[q * NR + j]);
-        c0[j] = T::dot2(c0[j], a0, b);
-        c1[j] = T::dot2(c1[j], a1, b);
+        for (int j = 0; j < N; ++j) {
+          const typename T::VI b = T::set1_i(bp[q * NR + j]);
+          c0[j] = T::dot2(c0[j], a0, b);
+          c1[j] = T::dot2(c1[j], a1, b);
+        }
+      }
+    } else {
+      const uint32_t *bj[N];
+#pragma GCC unroll 16
+      for (int j = 0; j < N; ++j) bj[j] = bp + j * ldp;
+      for (long q = 0; q < pairs; ++q) {
+        const typename T::VI a0 = T::load_i(ap + q * MR), a1 = T::load_i(ap + q * MR + W);
+#pragma GCC unroll 16
+        for (int j = 0; j < N; ++j) {
+          const typename T::VI b = T::set1_i(bj[j][q]);
+          c0[j] = T::dot2(c0[j], a0, b);
+          c1[j] = T::dot2(c1[j], a1, b);
+        }
       }
     }
     K::template finish_tile<N, Mask>(c, ldc, m0, m1, c0, c1);
   }
 
-  using TileBf16Fn = void (*)(long, const uint32_t *, const uint32_t *, float *, long, int, Init, const float *);
+  using TileBf16Fn = void (*)(long, const uint32_t *, const uint32_t *, long, float *, long, int, Init, const float *);
   template <int N = NR>
   static TileBf16Fn pick(int nr, bool mask) {
     if constexpr (N == 1) {
@@ -75,8 +107,8 @@ struct KernBf16 {
     const long pairs_max = (kc_max + 1) / 2;
     float *ap = s.get(0, size_t(mp * kc_max));
     uint32_t *apairs = reinterpret_cast<uint32_t *>(s.get(1, size_t(mp * pairs_max)));
-    float *bp = s.get(2, size_t(kc_max * NR + (pairs_max * NR + W)));
-    uint32_t *bpairs = reinterpret_cast<uint32_t *>(bp + kc_max * NR);
+    const long ldp = g.tb ? 0 : (pairs_max + W - 1) / W * W;  // whole vectors per column
+    uint32_t *bpairs = reinterpret_cast<uint32_t *>(s.get(2, size_t(g.tb ? pairs_max * NR + W : NR * ldp)));
     const int last_rows = int(m % MR);
     for (long k0 = 0; k0 < k; k0 += kc_max) {
       const long kc = min_l(kc_max, k - k0), pairs = (kc + 1) / 2;
@@ -85,18 +117,17 @@ struct KernBf16 {
       for (long r0 = 0; r0 < m; r0 += MR) to_pairs(ap + r0 * kc, kc, MR, apairs + r0 * pairs);
       for (long j0 = 0; j0 < n; j0 += NR) {
         const int nr = int(min_l(NR, n - j0));
-        pack_b_panel(g.tb, g.b, g.ldb, k0, kc, j0, nr, bp);
-        for (long q = 0; q < pairs; ++q) {
-          const bool has_odd = 2 * q + 1 < kc;
-          T::store_i_n(bpairs + q * NR, T::bf16_pairs(T::load_n(bp + 2 * q * NR, NR),
-                                                      has_odd ? T::load_n(bp + (2 * q + 1) * NR, NR) : T::zero()), NR);
-        }
+        if (g.tb)
+          pack_bt_rows(g.b, g.ldb, k0, kc, j0, nr, bpairs);
+        else
+          pack_b_cols(g.b, g.ldb, k0, kc, j0, nr, ldp, bpairs);
         const TileBf16Fn full = pick(nr, false), edge = pick(nr, true);
         float *cp = g.c + j0 * g.ldc;
         long i0 = 0;
         for (; i0 + MR <= m; i0 += MR)
-          full(pairs, apairs + i0 * pairs, bpairs, cp + i0, g.ldc, MR, init, g.bias ? g.bias + i0 : nullptr);
-        if (last_rows) edge(pairs, apairs + i0 * pairs, bpairs, cp + i0, g.ldc, last_rows, init, g.bias ? g.bias + i0 : nullptr);
+          full(pairs, apairs + i0 * pairs, bpairs, ldp, cp + i0, g.ldc, MR, init, g.bias ? g.bias + i0 : nullptr);
+        if (last_rows)
+          edge(pairs, apairs + i0 * pairs, bpairs, ldp, cp + i0, g.ldc, last_rows, init, g.bias ? g.bias + i0 : nullptr);
         if (kc == k) Epilogues<T>::apply(g, e, j0, nr);
       }
     }

@@ -79,6 +79,14 @@ struct Avx2 {
     const VI o = _mm256_and_si256(round_bf16(_mm256_castps_si256(odd)), _mm256_set1_epi32(int(0xFFFF0000u)));
     return _mm256_or_si256(e, o);
   }
+  // The same pairs from 2 W consecutive values along k (lo: k = 0..W-1, hi: W..2W-1): lane q of the result
+  // pairs k = 2q and 2q + 1.
+  static VI bf16_adjacent_pairs(V lo, V hi) {
+    const VI l = _mm256_srli_epi32(round_bf16(_mm256_castps_si256(lo)), 16);
+    const VI h = _mm256_srli_epi32(round_bf16(_mm256_castps_si256(hi)), 16);
+    // packus: per 128-bit half (l0..l3, h0..h3 | l4..l7, h4..h7) as 16-bit values; then the halves in k order.
+    return _mm256_permute4x64_epi64(_mm256_packus_epi32(l, h), 0xD8);
+  }
   // acc + a.odd * b.odd + a.even * b.even, in that order with one rounding per add: vdpbf16ps's arithmetic
   // (each bf16 x bf16 product is exact in fp32), on FMAs.
   static V dot2(V acc, VI a, VI b) {
@@ -132,6 +140,9 @@ struct Emu16 {
   }
   static VI set1_i(uint32_t x) { return {Avx2::set1_i(x), Avx2::set1_i(x)}; }
   static VI bf16_pairs(V even, V odd) { return {Avx2::bf16_pairs(even.lo, odd.lo), Avx2::bf16_pairs(even.hi, odd.hi)}; }
+  static VI bf16_adjacent_pairs(V lo, V hi) {
+    return {Avx2::bf16_adjacent_pairs(lo.lo, lo.hi), Avx2::bf16_adjacent_pairs(hi.lo, hi.hi)};
+  }
   static V dot2(V acc, VI a, VI b) { return {Avx2::dot2(acc.lo, a.lo, b.lo), Avx2::dot2(acc.hi, a.hi, b.hi)}; }
   // The same pairwise order as Avx512::hsum: 16 -> 8 lanes, then the 8-lane sum.
   static float hsum(V v) { return Avx2::hsum(Avx2::add(v.lo, v.hi)); }
@@ -174,6 +185,11 @@ struct Avx512 {
     const VI e = _mm512_srli_epi32(round_bf16(_mm512_castps_si512(even)), 16);
     const VI o = _mm512_and_si512(round_bf16(_mm512_castps_si512(odd)), _mm512_set1_epi32(int(0xFFFF0000u)));
     return _mm512_or_si512(e, o);
+  }
+  static VI bf16_adjacent_pairs(V lo, V hi) {  // the high 16 bits of every 32-bit lane of lo, then of hi
+    const VI odd_halves = _mm512_set_epi16(63, 61, 59, 57, 55, 53, 51, 49, 47, 45, 43, 41, 39, 37, 35, 33, 31, 29, 27,
+                                           25, 23, 21, 19, 17, 15, 13, 11, 9, 7, 5, 3, 1);
+    return _mm512_permutex2var_epi16(round_bf16(_mm512_castps_si512(lo)), odd_halves, round_bf16(_mm512_castps_si512(hi)));
   }
   static float hsum(V v) {
     const __m256 lo = _mm512_castps512_ps256(v);
