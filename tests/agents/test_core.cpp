@@ -203,6 +203,36 @@ TEST(Mlp, LayerNormMakesHiddenLayersScaleInvariant) {
   EXPECT_GT(std::fabs(big - plain.output(0, tq)[0]), 1e-2f);
 }
 
+TEST(Mlp, InferGivesTheForwardsOutputsBitForBit) {
+  // infer() keeps no activations (target nets, acting); on the same columns it must give forward()'s outputs
+  // exactly, on shapes that take the tiled products and their epilogues, and write no other column.
+  for (bool layernorm : {false, true}) {
+    const uint32_t in = 11, out = 3, B = 45;
+    EnsembleMlp net(2, MlpShape{in, out, {40, 37}, layernorm});
+    Rng rng(11);
+    std::vector<float> p(net.size()), x(in * B);
+    net.init(p.data(), rng);
+    for (float &v : p) v += 0.1f * rng.normal();
+    for (float &v : x) v = rng.normal();
+    auto trace = net.make_trace(B);
+    for (uint32_t m = 0; m < 2; ++m)
+      for (auto [col0, ncols] : {std::pair<uint32_t, uint32_t>{0, B}, {7, 13}, {30, 15}, {44, 1}}) {
+        net.forward(m, p.data(), x.data(), col0, ncols, trace);
+        const float *want = net.output(m, trace);
+        std::vector<float> got(size_t(out) * B, -7.0f);
+        net.infer(m, p.data(), x.data(), col0, ncols, got.data());
+        for (uint32_t c = 0; c < B; ++c)
+          for (uint32_t k = 0; k < out; ++k) {
+            const size_t at = size_t(c) * out + k;
+            if (c >= col0 && c < col0 + ncols)
+              EXPECT_EQ(std::memcmp(&got[at], &want[at], sizeof(float)), 0) << layernorm << " " << m << " " << c;
+            else
+              EXPECT_EQ(got[at], -7.0f) << "column " << c << " is outside the range";
+          }
+      }
+  }
+}
+
 TEST(Adam, MatchesHandComputedSteps) {
   Adam adam;
   adam.lr = 0.1f;

@@ -94,9 +94,9 @@ Learner::Learner(std::string agent_id, const LearnerConfig &config, const EnvSha
   w.critic_in.assign(Ic * 2 * B, 0.0f);
   w.target_critic_in.assign(Ic * B, 0.0f);
   w.actor_tr = actor_.make_trace(B);
-  w.target_actor_tr = actor_.make_trace(B);
   w.critic_tr = critic_.make_trace(2 * B);
-  w.target_critic_tr = critic_.make_trace(B);
+  w.target_actor_out.assign(size_t(cfg_.actors) * A * B, 0.0f);
+  w.target_critic_out.assign(size_t(cfg_.critics) * B, 0.0f);
   w.pi.assign(size_t(cfg_.actors) * A * B, 0.0f);
   w.target_pi.assign(size_t(cfg_.actors) * A * B, 0.0f);
   w.ubar.assign(size_t(A) * B, 0.0f);
@@ -148,15 +148,16 @@ void Learner::act(uint32_t n, const float *obs, const float *goal, bool explore,
     w.act_in.assign(Ia * n, 0.0f);
     w.act_cin.assign(Ic * n, 0.0f);
     w.act_u.assign(size_t(A) * n, 0.0f);
-    w.act_actor_tr = actor_.make_trace(n);
-    w.act_critic_tr = critic_.make_trace(n);
+    w.act_actor_out.assign(size_t(D) * A * n, 0.0f);
+    w.act_critic_out.assign(size_t(P) * n, 0.0f);
   }
   for (uint32_t b = 0; b < n; ++b) normalise_og(obs + size_t(b) * O, goal + size_t(b) * G, &w.act_in[b * Ia]);
-  pool_.run(D, [&](size_t i) { actor_.forward(uint32_t(i), actor_p_.data(), w.act_in.data(), n, w.act_actor_tr); });
+  const size_t astride = size_t(A) * w.act_cap;
+  pool_.run(D, [&](size_t i) { actor_.infer(uint32_t(i), actor_p_.data(), w.act_in.data(), 0, n, &w.act_actor_out[i * astride]); });
   const float mu = cfg_.max_u;
   std::fill(w.act_u.begin(), w.act_u.begin() + size_t(A) * n, 0.0f);
   for (uint32_t i = 0; i < D; ++i) {
-    const float *out = actor_.output(i, w.act_actor_tr);
+    const float *out = &w.act_actor_out[i * astride];
     for (size_t k = 0; k < size_t(A) * n; ++k) w.act_u[k] += mu * std::tanh(out[k]);
   }
   for (size_t k = 0; k < size_t(A) * n; ++k) w.act_u[k] /= float(D);
@@ -177,10 +178,10 @@ void Learner::act(uint32_t n, const float *obs, const float *goal, bool explore,
     std::copy_n(&w.act_in[b * Ia], Ia, &w.act_cin[b * Ic]);
     for (uint32_t k = 0; k < A; ++k) w.act_cin[b * Ic + Ia + k] = w.act_u[size_t(b) * A + k] / mu;
   }
-  pool_.run(P, [&](size_t j) { critic_.forward(uint32_t(j), critic_p_.data(), w.act_cin.data(), n, w.act_critic_tr); });
+  pool_.run(P, [&](size_t j) { critic_.infer(uint32_t(j), critic_p_.data(), w.act_cin.data(), 0, n, &w.act_critic_out[j * w.act_cap]); });
   for (uint32_t b = 0; b < n; ++b) {
     float s = 0.0f;
-    for (uint32_t j = 0; j < P; ++j) s += critic_.output(j, w.act_critic_tr)[b];
+    for (uint32_t j = 0; j < P; ++j) s += w.act_critic_out[j * w.act_cap + b];
     q[b] = s / float(P);
   }
 }

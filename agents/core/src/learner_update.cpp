@@ -48,9 +48,14 @@ void Learner::forward_all(uint32_t n) {
     }
     const bool target = net >= D;
     const uint32_t i = target ? net - D : net;
-    EnsembleMlp::Trace &tr = target ? w.target_actor_tr : w.actor_tr;
-    actor_.forward(i, (target ? actor_tp_ : actor_p_).data(), (target ? w.actor_in2 : w.actor_in).data(), col0, cols, tr);
-    const float *out = actor_.output(i, tr);
+    const float *out;
+    if (target) {
+      actor_.infer(i, actor_tp_.data(), w.actor_in2.data(), col0, cols, w.target_actor_out.data() + i * stride);
+      out = w.target_actor_out.data() + i * stride;
+    } else {
+      actor_.forward(i, actor_p_.data(), w.actor_in.data(), col0, cols, w.actor_tr);
+      out = actor_.output(i, w.actor_tr);
+    }
     float *pi = (target ? w.target_pi : w.pi).data() + i * stride;
     for (size_t k = size_t(col0) * A; k < size_t(col0 + cols) * A; ++k) pi[k] = mu * std::tanh(out[k]);
   });
@@ -75,7 +80,7 @@ void Learner::forward_all(uint32_t n) {
     if (net < P)
       critic_.forward(net, critic_p_.data(), w.critic_in.data(), n + col0, cols, w.critic_tr);
     else
-      critic_.forward(net - P, critic_tp_.data(), w.target_critic_in.data(), col0, cols, w.target_critic_tr);
+      critic_.infer(net - P, critic_tp_.data(), w.target_critic_in.data(), col0, cols, w.target_critic_out.data() + (net - P) * w.B);
   });
 }
 
@@ -91,7 +96,7 @@ Losses Learner::losses_from_forward(const Batch &batch, bool fill_douts) {
       const float *out = critic_.output(j, w.critic_tr);
       q += out[b];
       qpi += out[n + b];
-      tq += critic_.output(j, w.target_critic_tr)[b];
+      tq += w.target_critic_out[j * w.B + b];
     }
     q /= float(P);
     qpi /= float(P);

@@ -14,7 +14,8 @@ struct Learner::Work {
   uint32_t B;  // batch_size
   Batch batch;
   AlignedFloats actor_in, actor_in2, critic_in, target_critic_in;  // one column per sample
-  EnsembleMlp::Trace actor_tr, target_actor_tr, critic_tr, target_critic_tr;
+  EnsembleMlp::Trace actor_tr, critic_tr;  // the nets that get a backward pass
+  AlignedFloats target_actor_out, target_critic_out;  // per member action_dim x B, and B
   AlignedFloats pi, target_pi;          // per actor: action_dim x B (max_u * tanh)
   AlignedFloats ubar, target_ubar;      // action_dim x B
   AlignedFloats q, y;                   // B
@@ -26,7 +27,7 @@ struct Learner::Work {
   // act(), grown to the largest n seen.
   uint32_t act_cap = 0;
   AlignedFloats act_in, act_cin, act_u;
-  EnsembleMlp::Trace act_actor_tr, act_critic_tr;
+  AlignedFloats act_actor_out, act_critic_out;  // per member action_dim x act_cap, and act_cap
   // store_episodes(): the normaliser's HER samples.
   Batch norm_batch;
 };

@@ -8,6 +8,15 @@
 
 namespace aacher::learning {
 
+namespace {
+// Two max_width x ncols matrices for one call on this thread (see the header).
+float *thread_buffer(size_t floats) {
+  thread_local AlignedFloats buffer;
+  if (buffer.size() < floats) buffer.resize(floats);
+  return buffer.data();
+}
+}  // namespace
+
 using kernels::Epi;
 using kernels::Epilogue;
 using kernels::Gemm;
@@ -19,7 +28,7 @@ EnsembleMlp::EnsembleMlp(uint32_t members, MlpShape shape, const kernels::Table 
       gemm_(matmul == Matmul::bf16 ? kernels::select_bf16() : (table ? table : &kernels::select())->gemm) {
   if (members_ == 0 || shape_.in == 0 || shape_.out == 0)
     throw std::invalid_argument("EnsembleMlp: members, input and output sizes must be positive");
-  // Trace block per capacity column: act and (LayerNorm) xhat + rstd per hidden layer, the output, 2 scratch.
+  // Trace block per capacity column: act and (LayerNorm) xhat + rstd per hidden layer, the output.
   size_t p = 0, t = 0;
   uint32_t in = shape_.in;
   max_width_ = std::max(shape_.in, shape_.out);
@@ -49,8 +58,6 @@ EnsembleMlp::EnsembleMlp(uint32_t members, MlpShape shape, const kernels::Table 
     in = out;
   }
   member_size_ = p;
-  scratch_ = t;  // two max_width x capacity matrices for the backward
-  t += 2 * size_t(max_width_);
   per_col_ = t;
 }
 
@@ -85,6 +92,38 @@ const float *EnsembleMlp::output(uint32_t m, const Trace &trace) const {
   return trace.data.data() + m * trace_member_floats(trace.capacity) + layers_.back().act * trace.capacity;
 }
 
+namespace {
+// One layer's product and epilogue on ncols columns: out (layer.out x ncols) = W in + b, then LayerNorm (keeping
+// xhat and rstd where they are given) and ReLU on hidden layers.
+template <class Layer>
+void layer_forward(void (*gemm)(const Gemm &, const Epi &), const Layer &layer, const float *p, const float *in,
+                   uint32_t ncols, float *out, float *xhat, float *rstd) {
+  Gemm g;
+  g.m = layer.out;
+  g.n = ncols;
+  g.k = layer.in;
+  g.a = p + layer.w;
+  g.lda = layer.out;
+  g.b = in;
+  g.ldb = layer.in;
+  g.c = out;
+  g.ldc = layer.out;
+  g.init = Init::bias;
+  g.bias = p + layer.b;
+  Epi e;
+  if (layer.layernorm) {
+    e.kind = Epilogue::layernorm_relu;
+    e.gain = p + layer.gain;
+    e.beta = p + layer.bias;
+    e.xhat = xhat;
+    e.rstd = rstd;
+  } else if (layer.hidden) {
+    e.kind = Epilogue::relu;
+  }
+  gemm(g, e);
+}
+}  // namespace
+
 void EnsembleMlp::forward(uint32_t m, const float *params, const float *x, uint32_t col0, uint32_t ncols,
                           Trace &trace) const {
   if (col0 + ncols > trace.capacity) throw std::invalid_argument("EnsembleMlp::forward: columns exceed the trace capacity");
@@ -94,30 +133,21 @@ void EnsembleMlp::forward(uint32_t m, const float *params, const float *x, uint3
   const float *in = x + size_t(col0) * shape_.in;
   for (const Layer &layer : layers_) {
     float *act = base + layer.act * cap + size_t(col0) * layer.out;
-    Gemm g;
-    g.m = layer.out;
-    g.n = ncols;
-    g.k = layer.in;
-    g.a = p + layer.w;
-    g.lda = layer.out;
-    g.b = in;
-    g.ldb = layer.in;
-    g.c = act;
-    g.ldc = layer.out;
-    g.init = Init::bias;
-    g.bias = p + layer.b;
-    Epi e;
-    if (layer.layernorm) {
-      e.kind = Epilogue::layernorm_relu;
-      e.gain = p + layer.gain;
-      e.beta = p + layer.bias;
-      e.xhat = base + layer.xhat * cap + size_t(col0) * layer.out;
-      e.rstd = base + layer.rstd * cap + col0;
-    } else if (layer.hidden) {
-      e.kind = Epilogue::relu;
-    }
-    gemm_(g, e);
+    layer_forward(gemm_, layer, p, in, ncols, act, layer.layernorm ? base + layer.xhat * cap + size_t(col0) * layer.out : nullptr,
+                  layer.layernorm ? base + layer.rstd * cap + col0 : nullptr);
     in = act;
+  }
+}
+
+void EnsembleMlp::infer(uint32_t m, const float *params, const float *x, uint32_t col0, uint32_t ncols, float *out) const {
+  const float *p = params + m * member_size_;
+  float *buffer = thread_buffer(2 * size_t(max_width_) * ncols);
+  float *acts[2] = {buffer, buffer + size_t(max_width_) * ncols};
+  const float *in = x + size_t(col0) * shape_.in;
+  for (size_t l = 0; l < layers_.size(); ++l) {
+    float *dst = l + 1 == layers_.size() ? out + size_t(col0) * shape_.out : acts[l % 2];
+    layer_forward(gemm_, layers_[l], p, in, ncols, dst, nullptr, nullptr);
+    in = dst;
   }
 }
 
@@ -129,8 +159,9 @@ void EnsembleMlp::backward(uint32_t m, const float *params, const float *x, Trac
   float *g = b.grad;
   float *base = trace_base(m, trace);
   const size_t cap = trace.capacity, c0 = b.col0;
-  // Two scratch matrices; a column range uses its own columns of them, so ranges may run concurrently.
-  float *scratch[2] = {base + scratch_ * cap, base + (scratch_ + max_width_) * cap};
+  // The gradients wrt each layer's output, alternately in two matrices of this thread.
+  float *const buffer = thread_buffer(2 * size_t(max_width_) * b.ncols);
+  float *scratch[2] = {buffer, buffer + size_t(max_width_) * b.ncols};
   int next = 0;
   const float *dz = b.dout;  // gradient wrt the current layer's pre-activation (out x ncols)
   if (g) {
@@ -169,7 +200,7 @@ void EnsembleMlp::backward(uint32_t m, const float *params, const float *x, Trac
       // Through the layer below's ReLU and LayerNorm in the product's epilogue, which also adds that layer's
       // bias (and gain/bias) gradients over the gradient columns.
       const Layer &below = layers_[l - 1];
-      float *dst = scratch[next] + c0 * layer.in;
+      float *dst = scratch[next];
       dx.m = layer.in;
       dx.a = p + layer.w;
       dx.c = dst;

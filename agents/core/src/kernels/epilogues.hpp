@@ -83,15 +83,16 @@ struct Epilogues {
   // fields read through g or e would be reloaded after each one.
 
   // The LayerNorm epilogues work on a panel's N columns together: their reductions are N independent chains.
-  template <int N>
+  // Keep: xhat and rstd are kept for the backward (e.xhat and e.rstd not null).
+  template <int N, bool Keep>
   static void layernorm_relu(const Gemm &g, const Epi &e, long j0) {
     const long m = g.m, ldc = g.ldc;
     const float *const gain = e.gain, *const beta = e.beta;
-    float *const rstd = e.rstd + j0;
+    float *const rstd = Keep ? e.rstd + j0 : nullptr;
     float *col[N], *xh[N];
     V s[N], mean[N], rv[N];
 #pragma GCC unroll 16
-    for (int j = 0; j < N; ++j) col[j] = g.c + (j0 + j) * ldc, xh[j] = e.xhat + (j0 + j) * ldc, s[j] = T::zero();
+    for (int j = 0; j < N; ++j) col[j] = g.c + (j0 + j) * ldc, xh[j] = Keep ? e.xhat + (j0 + j) * ldc : nullptr, s[j] = T::zero();
     for_rows(m, [&](long i, auto tail) {
 #pragma GCC unroll 16
       for (int j = 0; j < N; ++j) s[j] = T::add(s[j], ld(col[j], i, m, tail));
@@ -109,7 +110,7 @@ struct Epilogues {
 #pragma GCC unroll 16
     for (int j = 0; j < N; ++j) {
       const float r = 1.0f / __builtin_sqrtf(T::hsum(s[j]) / float(m) + aacher::learning::kernels::kLayerNormEps);
-      rstd[j] = r;
+      if (Keep) rstd[j] = r;
       rv[j] = T::set1(r);
     }
     for_rows(m, [&](long i, auto tail) {
@@ -117,7 +118,7 @@ struct Epilogues {
 #pragma GCC unroll 16
       for (int j = 0; j < N; ++j) {
         const V x = T::mul(T::sub(ld(col[j], i, m, tail), mean[j]), rv[j]);
-        st(xh[j], i, m, x, tail);
+        if (Keep) st(xh[j], i, m, x, tail);
         st(col[j], i, m, T::max(T::fma(x, gn, bt), T::zero()), tail);
       }
     });
@@ -201,7 +202,7 @@ struct Epilogues {
     if constexpr (N > 1) {
       if (nr < N) return layernorm_panel<N - 1>(g, e, j0, nr, backward);
     }
-    if (!backward) return layernorm_relu<N>(g, e, j0);
+    if (!backward) return e.xhat ? layernorm_relu<N, true>(g, e, j0) : layernorm_relu<N, false>(g, e, j0);
     if constexpr (N > kBackwardGroup) {
       for (long p = j0; p < j0 + N; p += kBackwardGroup)
         layernorm_panel<kBackwardGroup>(g, e, p, int(min_l(kBackwardGroup, j0 + N - p)), true);

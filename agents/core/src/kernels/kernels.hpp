@@ -22,7 +22,7 @@ enum class Init : uint8_t { zero, accumulate, bias };
 enum class Epilogue : uint8_t {
   none,
   relu,                     // C = max(C, 0)
-  layernorm_relu,           // per column: xhat = (c - mean) * rstd, kept; C = max(xhat * gain + beta, 0)
+  layernorm_relu,           // per column: xhat = (c - mean) * rstd, kept if e.xhat; C = max(xhat * gain + beta, 0)
   relu_backward,            // C (gradient wrt a ReLU output) = C where act > 0, else 0
   layernorm_relu_backward,  // the ReLU mask, then the LayerNorm backward: C becomes the pre-LayerNorm gradient
 };
@@ -48,8 +48,8 @@ struct Epi {
   Epilogue kind = Epilogue::none;
   const float *gain = nullptr;  // m: LayerNorm gain (forward and backward)
   const float *beta = nullptr;  // m: LayerNorm bias (forward)
-  float *xhat = nullptr;        // m x n: normalised values, written by the forward, read by the backward
-  float *rstd = nullptr;        // n: 1 / sqrt(var + eps) per column, likewise
+  float *xhat = nullptr;        // m x n: normalised values, written by the forward (unless null), read by the backward
+  float *rstd = nullptr;        // n: 1 / sqrt(var + eps) per column, likewise (with xhat)
   const float *act = nullptr;   // m x n: the layer's forward output, for the ReLU mask (backward)
   // Backward: the first grad_cols columns add their gradients to these row sums (each may be null):
   // d_bias += the final C, d_gain += (masked gradient) * xhat, d_beta += the masked gradient.

@@ -9,7 +9,11 @@
 // LayerNorm a gain (out) and a bias (out).
 //
 // Every call works on a range of columns, and ranges of one trace may run concurrently (for the same member
-// too): a column's forward does not depend on the range it is computed in, bit for bit.
+// too): a column's forward does not depend on the range it is computed in, bit for bit (except on ranges of at
+// most 8 columns, whose output layer takes plain loops, and with the portable table, whose products Eigen
+// blocks by their size; the learner's ranges are fixed, so its results never depend on the threads). What a
+// call needs only while it runs (the backward's gradients wrt each layer's output, infer()'s activations)
+// lives in per-thread buffers, grown to the largest call and kept.
 #ifndef AACHER_LEARNING_MLP_HPP
 #define AACHER_LEARNING_MLP_HPP
 
@@ -77,6 +81,10 @@ class EnsembleMlp {
   void forward(uint32_t m, const float *params, const float *x, uint32_t batch, Trace &trace) const {
     forward(m, params, x, 0, batch, trace);
   }
+  // Member m's outputs alone for columns col0..col0+ncols of x, into out (column c at out + c * shape().out),
+  // keeping no activations: the same bits as forward() on those columns, then output().
+  void infer(uint32_t m, const float *params, const float *x, uint32_t col0, uint32_t ncols, float *out) const;
+
   // Member m's outputs of the last forward: out x capacity (column c at c * out).
   float *output(uint32_t m, Trace &trace) const;
   const float *output(uint32_t m, const Trace &trace) const;
@@ -99,7 +107,7 @@ class EnsembleMlp {
   std::vector<Layer> layers_;
   size_t member_size_ = 0;
   uint32_t max_width_ = 0;
-  size_t scratch_ = 0, per_col_ = 0;  // trace block offsets, in floats per capacity column
+  size_t per_col_ = 0;  // trace block, in floats per capacity column
 };
 
 }  // namespace aacher::learning
