@@ -122,7 +122,8 @@ struct Problem {
           double m1 = 0.0, m2 = 0.0;
           std::vector<double> dg(c.m);
           for (long i = 0; i < c.m; ++i) {
-            const double d = act[i + ldc * j] > 0.0f ? col[i] : 0.0, x = xhat_in[i + ldc * j];
+            // The ReLU's output, max(xhat gain + beta, 0), is rebuilt from xhat for its mask.
+            const double x = xhat_in[i + ldc * j], d = std::fma(xhat_in[i + ldc * j], gain[i], beta[i]) > 0.0f ? col[i] : 0.0;
             if (grad) o.d_gain[i] += d * x, o.d_beta[i] += d;
             dg[i] = d * gain[i];
             m1 += dg[i];

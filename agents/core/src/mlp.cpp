@@ -9,11 +9,22 @@
 namespace aacher::learning {
 
 namespace {
-// Two max_width x ncols matrices for one call on this thread (see the header).
+// max_width x ncols matrices for one call on this thread (see the header).
 float *thread_buffer(size_t floats) {
   thread_local AlignedFloats buffer;
   if (buffer.size() < floats) buffer.resize(floats);
   return buffer.data();
+}
+
+// A LayerNorm layer's output, max(xhat * gain + beta, 0), rebuilt from its xhat (rows x ncols) exactly as the
+// forward's epilogue computed it (one fma, then the max that keeps +0).
+void relu_of_layernorm(const float *xhat, const float *gain, const float *beta, uint32_t rows, uint32_t ncols,
+                       float *act) {
+  for (size_t c = 0; c < ncols; ++c)
+    for (size_t i = 0; i < rows; ++i) {
+      const float v = std::fma(xhat[c * rows + i], gain[i], beta[i]);
+      act[c * rows + i] = v > 0.0f ? v : 0.0f;
+    }
 }
 }  // namespace
 
@@ -28,7 +39,8 @@ EnsembleMlp::EnsembleMlp(uint32_t members, MlpShape shape, const kernels::Table 
       gemm_(matmul == Matmul::bf16 ? kernels::select_bf16() : (table ? table : &kernels::select())->gemm) {
   if (members_ == 0 || shape_.in == 0 || shape_.out == 0)
     throw std::invalid_argument("EnsembleMlp: members, input and output sizes must be positive");
-  // Trace block per capacity column: act and (LayerNorm) xhat + rstd per hidden layer, the output.
+  // Trace block per capacity column, what a backward reads: per hidden layer its output (act), or with
+  // LayerNorm xhat and rstd only (the output is rebuilt from xhat where needed); the output layer's act.
   size_t p = 0, t = 0;
   uint32_t in = shape_.in;
   max_width_ = std::max(shape_.in, shape_.out);
@@ -41,8 +53,6 @@ EnsembleMlp::EnsembleMlp(uint32_t members, MlpShape shape, const kernels::Table 
     p += size_t(out) * in;
     layer.b = p;
     p += out;
-    layer.act = t;
-    t += out;
     if (layer.layernorm) {
       layer.gain = p;
       p += out;
@@ -52,6 +62,9 @@ EnsembleMlp::EnsembleMlp(uint32_t members, MlpShape shape, const kernels::Table 
       t += out;
       layer.rstd = t;
       t += 1;
+    } else {
+      layer.act = t;
+      t += out;
     }
     layers_.push_back(layer);
     max_width_ = std::max(max_width_, out);
@@ -130,11 +143,19 @@ void EnsembleMlp::forward(uint32_t m, const float *params, const float *x, uint3
   const float *p = params + m * member_size_;
   float *base = trace_base(m, trace);
   const size_t cap = trace.capacity;
+  // LayerNorm layers' outputs only feed the next layer: alternately in two matrices of this thread.
+  float *buffer = thread_buffer(2 * size_t(max_width_) * ncols);
   const float *in = x + size_t(col0) * shape_.in;
-  for (const Layer &layer : layers_) {
+  for (size_t l = 0; l < layers_.size(); ++l) {
+    const Layer &layer = layers_[l];
     float *act = base + layer.act * cap + size_t(col0) * layer.out;
-    layer_forward(gemm_, layer, p, in, ncols, act, layer.layernorm ? base + layer.xhat * cap + size_t(col0) * layer.out : nullptr,
-                  layer.layernorm ? base + layer.rstd * cap + col0 : nullptr);
+    float *xhat = nullptr, *rstd = nullptr;
+    if (layer.layernorm) {
+      act = buffer + (l % 2) * size_t(max_width_) * ncols;
+      xhat = base + layer.xhat * cap + size_t(col0) * layer.out;
+      rstd = base + layer.rstd * cap + col0;
+    }
+    layer_forward(gemm_, layer, p, in, ncols, act, xhat, rstd);
     in = act;
   }
 }
@@ -159,9 +180,11 @@ void EnsembleMlp::backward(uint32_t m, const float *params, const float *x, Trac
   float *g = b.grad;
   float *base = trace_base(m, trace);
   const size_t cap = trace.capacity, c0 = b.col0;
-  // The gradients wrt each layer's output, alternately in two matrices of this thread.
-  float *const buffer = thread_buffer(2 * size_t(max_width_) * b.ncols);
-  float *scratch[2] = {buffer, buffer + size_t(max_width_) * b.ncols};
+  // The gradients wrt each layer's output, alternately in two matrices of this thread, and a third for a
+  // LayerNorm layer's output where a weight gradient needs it.
+  const size_t block = size_t(max_width_) * b.ncols;
+  float *const buffer = thread_buffer(3 * block);
+  float *scratch[2] = {buffer, buffer + block}, *const rebuilt = buffer + 2 * block;
   int next = 0;
   const float *dz = b.dout;  // gradient wrt the current layer's pre-activation (out x ncols)
   if (g) {
@@ -174,7 +197,18 @@ void EnsembleMlp::backward(uint32_t m, const float *params, const float *x, Trac
   }
   for (size_t l = layers_.size(); l-- > 0;) {
     const Layer &layer = layers_[l];
-    const float *in = l == 0 ? x + c0 * layer.in : base + layers_[l - 1].act * cap + c0 * layer.in;
+    // The layer's input, for the weight gradient and the ReLU mask of a layer below without LayerNorm (with
+    // it, the mask comes from xhat and only a weight gradient needs the output rebuilt).
+    const float *in = nullptr;
+    if (l == 0) {
+      in = x + c0 * layer.in;
+    } else if (const Layer &below = layers_[l - 1]; !below.layernorm) {
+      in = base + below.act * cap + c0 * layer.in;
+    } else if (g) {
+      relu_of_layernorm(base + below.xhat * cap + c0 * below.out, p + below.gain, p + below.bias, below.out, b.ncols,
+                        rebuilt);
+      in = rebuilt;
+    }
     if (g) {  // dW = dZ X^T over the gradient columns
       Gemm dw;
       dw.tb = true;
@@ -206,12 +240,15 @@ void EnsembleMlp::backward(uint32_t m, const float *params, const float *x, Trac
       dx.c = dst;
       dx.ldc = layer.in;
       Epi e;
-      e.kind = below.layernorm ? Epilogue::layernorm_relu_backward : Epilogue::relu_backward;
-      e.act = base + below.act * cap + c0 * below.out;
       if (below.layernorm) {
+        e.kind = Epilogue::layernorm_relu_backward;
         e.gain = p + below.gain;
+        e.beta = p + below.bias;
         e.xhat = base + below.xhat * cap + c0 * below.out;
         e.rstd = base + below.rstd * cap + c0;
+      } else {
+        e.kind = Epilogue::relu_backward;
+        e.act = in;
       }
       if (g) {
         e.grad_cols = gc;

@@ -129,25 +129,26 @@ struct Epilogues {
   template <int N, bool Grad>
   static void layernorm_relu_backward(const Gemm &g, const Epi &e, long j0) {
     const long m = g.m, ldc = g.ldc;
-    const float *const gain = e.gain;
+    const float *const gain = e.gain, *const beta = e.beta;
     float *const d_gain = e.d_gain, *const d_beta = e.d_beta, *const d_bias = e.d_bias;
     float *col[N];
-    const float *act[N], *xh[N];
+    const float *xh[N];
     V s1[N], s2[N];
     float m1[N], m2[N], rs[N];
 #pragma GCC unroll 16
     for (int j = 0; j < N; ++j) {
-      col[j] = g.c + (j0 + j) * ldc, act[j] = e.act + (j0 + j) * ldc, xh[j] = e.xhat + (j0 + j) * ldc;
+      col[j] = g.c + (j0 + j) * ldc, xh[j] = e.xhat + (j0 + j) * ldc;
       s1[j] = s2[j] = T::zero();
     }
     for_rows(m, [&](long i, auto tail) {
-      const V gn = ld(gain, i, m, tail);
+      const V gn = ld(gain, i, m, tail), bt = ld(beta, i, m, tail);
       V dgn = Grad && d_gain ? ld(d_gain, i, m, tail) : T::zero();
       V dbt = Grad && d_beta ? ld(d_beta, i, m, tail) : T::zero();
 #pragma GCC unroll 16
       for (int j = 0; j < N; ++j) {
-        const V d = T::where_positive(ld(col[j], i, m, tail), ld(act[j], i, m, tail));
         const V x = ld(xh[j], i, m, tail);
+        // The ReLU's mask: its output max(x gain + beta, 0) > 0, as the forward computed it.
+        const V d = T::where_positive(ld(col[j], i, m, tail), T::fma(x, gn, bt));
         if constexpr (Grad) dgn = T::fma(d, x, dgn), dbt = T::add(dbt, d);
         const V dg = T::mul(d, gn);
         s1[j] = T::add(s1[j], dg);

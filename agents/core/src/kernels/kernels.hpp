@@ -24,7 +24,8 @@ enum class Epilogue : uint8_t {
   relu,                     // C = max(C, 0)
   layernorm_relu,           // per column: xhat = (c - mean) * rstd, kept if e.xhat; C = max(xhat * gain + beta, 0)
   relu_backward,            // C (gradient wrt a ReLU output) = C where act > 0, else 0
-  layernorm_relu_backward,  // the ReLU mask, then the LayerNorm backward: C becomes the pre-LayerNorm gradient
+  layernorm_relu_backward,  // the ReLU mask (where xhat * gain + beta > 0), then the LayerNorm backward: C becomes
+                            // the pre-LayerNorm gradient
 };
 
 // C (m x n, leading dimension ldc) = init + op(A) op(B), op(A) m x k, op(B) k x n. A is m x k column-major
@@ -46,11 +47,11 @@ struct Gemm {
 // (one per row) or n values (one per column).
 struct Epi {
   Epilogue kind = Epilogue::none;
-  const float *gain = nullptr;  // m: LayerNorm gain (forward and backward)
-  const float *beta = nullptr;  // m: LayerNorm bias (forward)
+  const float *gain = nullptr;  // m: LayerNorm gain
+  const float *beta = nullptr;  // m: LayerNorm bias
   float *xhat = nullptr;        // m x n: normalised values, written by the forward (unless null), read by the backward
   float *rstd = nullptr;        // n: 1 / sqrt(var + eps) per column, likewise (with xhat)
-  const float *act = nullptr;   // m x n: the layer's forward output, for the ReLU mask (backward)
+  const float *act = nullptr;   // m x n: the layer's forward output, for the ReLU mask (relu_backward)
   // Backward: the first grad_cols columns add their gradients to these row sums (each may be null):
   // d_bias += the final C, d_gain += (masked gradient) * xhat, d_beta += the masked gradient.
   long grad_cols = 0;
