@@ -209,12 +209,12 @@ std::vector<Case> cases() {
   const long shapes[][3] = {{256, 256, 256}, {256, 512, 28}, {256, 28, 256}, {4, 256, 256}, {1, 512, 256},
                             {256, 256, 4},   {256, 256, 1},  {32, 7, 600},  {37, 29, 41},  {17, 13, 9},
                             {5, 3, 2},       {16, 6, 16},    {33, 19, 1},   {9, 40, 520},  {1, 1, 1},
-                            {300, 11, 3}};
+                            {300, 11, 3},    {256, 2, 256},  {300, 1, 28},  {130, 2, 600}};
   for (const auto &s : shapes)
     for (int t = 0; t < 4; ++t)
       for (k::Init init : {k::Init::zero, k::Init::accumulate, k::Init::bias})
         out.push_back({bool(t & 1), bool(t & 2), s[0], s[1], s[2], init, k::Epilogue::none, 0});
-  const long epi_shapes[][3] = {{256, 256, 256}, {256, 40, 28}, {37, 29, 41}, {9, 14, 5}, {300, 13, 600}};
+  const long epi_shapes[][3] = {{256, 256, 256}, {256, 40, 28}, {37, 29, 41}, {9, 14, 5}, {300, 13, 600}, {300, 2, 40}};
   for (const auto &s : epi_shapes)
     for (k::Epilogue epi : {k::Epilogue::relu, k::Epilogue::layernorm_relu, k::Epilogue::relu_backward,
                             k::Epilogue::layernorm_relu_backward})
@@ -325,7 +325,9 @@ TEST(Kernels, ColumnsDoNotDependOnTheRangeTheyAreComputedIn) {
     run(0, 300, c1, x1, r1);
     run(0, 128, c2, x2, r2);
     run(128, 128, c2, x2, r2);
-    run(256, 44, c2, x2, r2);
+    run(256, 41, c2, x2, r2);
+    run(297, 1, c2, x2, r2);  // one and two columns take taller tiles
+    run(298, 2, c2, x2, r2);
     EXPECT_EQ(c1, c2) << t->name;
     EXPECT_EQ(x1, x2) << t->name;
     EXPECT_EQ(r1, r2) << t->name;

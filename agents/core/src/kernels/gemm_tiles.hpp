@@ -112,6 +112,39 @@ struct Kern {
 
   using TileFn = void (*)(long, const float *, long, const float *, long, float *, long, int, Init, const float *);
 
+  // For one or two columns (acting on a state or two) a tile of TR W rows: TR N accumulator chains (the MR-row
+  // tile has only 2 N, too few to hide the FMA latency), and each column of A (read in place) is read TR W
+  // contiguous floats at a time. Each element is the same chain of FMAs in k order, so the same bits.
+  static constexpr int TR = W >= 16 ? 8 : 4;
+  static constexpr int TALL = TR * W;
+  template <int N>
+  static void tall_tile(long k, const float *a, long lda, const float *bp, long ldb, float *c, long ldc, Init init,
+                        const float *bias) {
+    V acc[TR][N];
+#pragma GCC unroll 8
+    for (int r = 0; r < TR; ++r) {
+      const V start = init == Init::bias ? T::load(bias + r * W) : T::zero();
+#pragma GCC unroll 2
+      for (int j = 0; j < N; ++j) acc[r][j] = init == Init::accumulate ? T::load(c + j * ldc + r * W) : start;
+    }
+    for (long p = 0; p < k; ++p) {
+      const float *ap = a + p * lda;
+      V b[N];
+#pragma GCC unroll 2
+      for (int j = 0; j < N; ++j) b[j] = T::set1(ldb ? bp[j * ldb + p] : bp[p * NR + j]);
+#pragma GCC unroll 8
+      for (int r = 0; r < TR; ++r) {
+        const V av = T::load(ap + r * W);
+#pragma GCC unroll 2
+        for (int j = 0; j < N; ++j) acc[r][j] = T::fma(av, b[j], acc[r][j]);
+      }
+    }
+#pragma GCC unroll 8
+    for (int r = 0; r < TR; ++r)
+#pragma GCC unroll 2
+      for (int j = 0; j < N; ++j) T::store(c + j * ldc + r * W, acc[r][j]);
+  }
+
   template <int N>
   static TileFn tile_for(bool mask) {
     return mask ? &tile<N, true> : &tile<N, false>;
@@ -308,6 +341,9 @@ struct Kern {
         float *cp = g.c + j0 * g.ldc;
         const float *bias = g.bias;
         long i0 = 0;
+        if (in_place && nr <= 2)
+          for (; i0 + TALL <= m; i0 += TALL)
+            (nr == 1 ? &tall_tile<1> : &tall_tile<2>)(kc, a0 + i0, lda, bsrc, ldb, cp + i0, g.ldc, init, bias ? bias + i0 : nullptr);
         for (; i0 + MR <= m; i0 += MR)
           full(kc, a0 + (in_place ? i0 : i0 * kc), lda, bsrc, ldb, cp + i0, g.ldc, MR, init, bias ? bias + i0 : nullptr);
         if (last_rows)
