@@ -6,9 +6,13 @@
 //   BM_Update   one update = one HER batch sampled, critic + actor gradients, both Adam steps; Push-sized inputs
 //               (obs 25, goal 3, action 4), batch 256, 3 x 256 hidden with LayerNorm; A1C1, A10C10, A20C20 on
 //               1 and 2 threads; the bf16 rows only where the CPU has avx512_bf16
+//   BM_UpdateNoLayerNorm  the same without LayerNorm (the experiments' `layernorm: false`): A1C1, A3C3, A10C10,
+//               batch 256, 1 thread
 //   BM_UpdateBaselines  the same for baselines' regime in one process (configs/baselines/*.yaml): DDPG+HER,
 //               batch 4864, no LayerNorm; 1 and 2 threads
-//   BM_Act      one act() on 2 observations, as in a rollout
+//   BM_Act      one act() on 2 observations, as in a rollout, its networks in cache from the call before
+//   BM_ActCold  the same with the caches emptied before each call (64 MiB written), as after an update or a
+//               busy neighbour: the networks come from memory
 // On a shared machine run it with repetitions and read the _min rows:
 //   bench_update --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
@@ -82,17 +86,18 @@ EnvShape push_env() {
   return env;
 }
 
-// A learner with 20 random episodes stored. batch 0: the paper's defaults (batch 256, 3 x 256, LayerNorm); else
-// baselines' (that batch, no LayerNorm).
+// A learner with 20 random episodes stored: the paper's defaults (batch 256, 3 x 256, LayerNorm), or the given
+// batch without LayerNorm (batch 0: the default batch).
 std::unique_ptr<Learner> make_learner(uint32_t members, uint32_t threads, Matmul matmul, aacher_goal_reward *reward,
-                                      uint32_t batch = 0) {
+                                      bool layernorm = true, uint32_t batch = 0) {
   reward->goal_dim = kGoal;
   reward->compute_reward = reward_fn;
   LearnerConfig cfg;
   cfg.actors = cfg.critics = members;
   cfg.threads = threads;
   cfg.matmul = matmul;
-  if (batch) cfg.batch_size = batch, cfg.layernorm = false;
+  cfg.layernorm = layernorm;
+  if (batch) cfg.batch_size = batch;
   auto learner = std::make_unique<Learner>(members == 1 ? "ddpg_her" : "aacher", cfg, push_env(), reward, 1);
   Rng rng(2);
   std::vector<float> obs((kT + 1) * kObs), ag((kT + 1) * kGoal), g(kT * kGoal), u(kT * kAction);
@@ -122,11 +127,22 @@ void BM_Update(benchmark::State &state) {
   report(state, update_flops(learner->config(), learner->env()), threads, bf16);
 }
 
+// The experiments' networks (`layernorm: false`), batch 256.
+void BM_UpdateNoLayerNorm(benchmark::State &state) {
+  const uint32_t members = uint32_t(state.range(0)), threads = uint32_t(state.range(1));
+  aacher_goal_reward reward{};
+  auto learner = make_learner(members, threads, Matmul::fp32, &reward, false);
+  learner->train(2);
+  for (auto _ : state) learner->train(1);
+  state.SetItemsProcessed(state.iterations());
+  report(state, update_flops(learner->config(), learner->env()), threads, false);
+}
+
 // Baselines' 19 workers in one process (configs/baselines/*.yaml): DDPG+HER, batch 4864 = 19 x 256, no LayerNorm.
 void BM_UpdateBaselines(benchmark::State &state) {
   const uint32_t threads = uint32_t(state.range(0));
   aacher_goal_reward reward{};
-  auto learner = make_learner(1, threads, Matmul::fp32, &reward, 4864);
+  auto learner = make_learner(1, threads, Matmul::fp32, &reward, false, 4864);
   learner->train(2);
   for (auto _ : state) learner->train(1);
   state.SetItemsProcessed(state.iterations());
@@ -139,6 +155,24 @@ void BM_Act(benchmark::State &state) {
   auto learner = make_learner(members, threads, Matmul::fp32, &reward);
   std::vector<float> obs(2 * kObs, 0.1f), goal(2 * kGoal, 0.2f), action(2 * kAction);
   for (auto _ : state) learner->act(2, obs.data(), goal.data(), true, action.data(), nullptr);
+  state.SetItemsProcessed(state.iterations());
+}
+
+void BM_ActCold(benchmark::State &state) {
+  const uint32_t members = uint32_t(state.range(0));
+  aacher_goal_reward reward{};
+  auto learner = make_learner(members, 1, Matmul::fp32, &reward);
+  std::vector<float> obs(2 * kObs, 0.1f), goal(2 * kGoal, 0.2f), action(2 * kAction);
+  std::vector<char> other(64u << 20);
+  unsigned char round = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    for (size_t i = 0; i < other.size(); i += 64) other[i] = char(round + i);
+    ++round;
+    benchmark::ClobberMemory();
+    state.ResumeTiming();
+    learner->act(2, obs.data(), goal.data(), true, action.data(), nullptr);
+  }
   state.SetItemsProcessed(state.iterations());
 }
 
@@ -187,6 +221,14 @@ BENCHMARK(BM_Update)
     ->UseRealTime()
     // On a loaded machine the fastest repetition is the best estimate of the unloaded time.
     ->ComputeStatistics("min", [](const std::vector<double> &v) { return *std::min_element(v.begin(), v.end()); });
+BENCHMARK(BM_UpdateNoLayerNorm)
+    ->ArgNames({"members", "threads"})
+    ->Args({1, 1})
+    ->Args({3, 1})
+    ->Args({10, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->ComputeStatistics("min", [](const std::vector<double> &v) { return *std::min_element(v.begin(), v.end()); });
 BENCHMARK(BM_UpdateBaselines)
     ->ArgName("threads")
     ->DenseRange(1, 2)
@@ -194,6 +236,7 @@ BENCHMARK(BM_UpdateBaselines)
     ->UseRealTime()
     ->ComputeStatistics("min", [](const std::vector<double> &v) { return *std::min_element(v.begin(), v.end()); });
 BENCHMARK(BM_Act)->ArgNames({"members", "threads"})->Args({1, 1})->Args({10, 1})->Args({10, 2})->Unit(benchmark::kMicrosecond)->UseRealTime();
+BENCHMARK(BM_ActCold)->ArgName("members")->Arg(1)->Arg(10)->Unit(benchmark::kMicrosecond)->UseRealTime();
 
 int main(int argc, char **argv) {
   benchmark::Initialize(&argc, argv);
