@@ -6,6 +6,8 @@
 //   BM_Update   one update = one HER batch sampled, critic + actor gradients, both Adam steps; Push-sized inputs
 //               (obs 25, goal 3, action 4), batch 256, 3 x 256 hidden with LayerNorm; A1C1, A10C10, A20C20 on
 //               1 and 2 threads; the bf16 rows only where the CPU has avx512_bf16
+//   BM_UpdateParts  where an update's time goes: part 0 the forward passes and losses alone, part 1 the
+//               gradients too (no Adam step); the update minus part 1 is the Adam steps
 //   BM_UpdateNoLayerNorm  the same without LayerNorm (the experiments' `layernorm: false`): A1C1, A3C3, A10C10,
 //               batch 256, 1 thread
 //   BM_UpdateBaselines  the same for baselines' regime in one process (configs/baselines/*.yaml): DDPG+HER,
@@ -127,6 +129,24 @@ void BM_Update(benchmark::State &state) {
   report(state, update_flops(learner->config(), learner->env()), threads, bf16);
 }
 
+void BM_UpdateParts(benchmark::State &state) {
+  const uint32_t members = uint32_t(state.range(0)), threads = uint32_t(state.range(1));
+  const bool gradients = state.range(2) != 0;
+  aacher_goal_reward reward{};
+  auto learner = make_learner(members, threads, Matmul::fp32, &reward);
+  Batch batch;
+  learner->sample_batch(batch);
+  LearnerProbe probe(*learner);
+  learner->train(2);
+  for (auto _ : state) {
+    if (gradients)
+      learner->compute_gradients(batch);
+    else
+      probe.evaluate(batch);
+  }
+  state.SetLabel(gradients ? "forward, losses, gradients" : "forward, losses");
+}
+
 // The experiments' networks (`layernorm: false`), batch 256.
 void BM_UpdateNoLayerNorm(benchmark::State &state) {
   const uint32_t members = uint32_t(state.range(0)), threads = uint32_t(state.range(1));
@@ -220,6 +240,14 @@ BENCHMARK(BM_Update)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     // On a loaded machine the fastest repetition is the best estimate of the unloaded time.
+    ->ComputeStatistics("min", [](const std::vector<double> &v) { return *std::min_element(v.begin(), v.end()); });
+BENCHMARK(BM_UpdateParts)
+    ->ArgNames({"members", "threads", "part"})
+    ->ArgsProduct({{1, 10}, {1}, {0, 1}})
+    ->Args({10, 2, 0})
+    ->Args({10, 2, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
     ->ComputeStatistics("min", [](const std::vector<double> &v) { return *std::min_element(v.begin(), v.end()); });
 BENCHMARK(BM_UpdateNoLayerNorm)
     ->ArgNames({"members", "threads"})
