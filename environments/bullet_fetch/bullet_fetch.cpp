@@ -9,7 +9,7 @@
 #include "aacher/plugin.hpp"
 #include "aacher/render.hpp"
 #include "aacher/robots/render.hpp"
-#include "fetch_sim.hpp"
+#include "scene.hpp"
 
 #ifndef AACHER_FETCH_URDF
 #error "AACHER_FETCH_URDF (the default robots/fetch/fetch.urdf path) must be defined by the build"
@@ -73,39 +73,6 @@ const std::array<Task, 4> &tasks() {
 // Uniform double in [lo, hi) from the 53 high bits: the same on every platform and library.
 double uniform(std::mt19937_64 &rng, double lo, double hi) {
   return lo + (hi - lo) * static_cast<double>(rng() >> 11) * 0x1.0p-53;
-}
-
-// Gripper pointing down, fingers closing along world y: the gripper's x axis is world -z.
-Eigen::Matrix3d gripper_down() { return Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY()).toRotationMatrix(); }
-
-constexpr int kElbow = 3;  // elbow_flex in the arm's joint order (pan, lift, roll, elbow, roll, flex, roll)
-
-// Damped-least-squares IK for position + orientation of the grip site, with the redundancy (elbow swivel)
-// pulled towards `rest` in the null space. Starts from q and returns the refined joint vector.
-ArmVector solve_ik(const ArmChain &chain, const Eigen::Isometry3d &base, ArmVector q, const Eigen::Vector3d &pos,
-                   const Eigen::Matrix3d &rot, const ArmVector &rest, int iterations) {
-  // The elbow stays bent (>= 0.15 rad) so the solution never passes through the straight-arm singularity
-  // and flips between elbow-up and elbow-down when a target is out of reach.
-  ArmVector lower = chain.lower, upper = chain.upper;
-  lower[kElbow] = std::max(lower[kElbow], 0.15);
-  ArmJacobian J;
-  constexpr double lambda2 = 1e-3;  // damping: bounded steps near singularities and unreachable targets
-  for (int it = 0; it < iterations; ++it) {
-    const Eigen::Isometry3d t = chain.forward(q, base, &J);
-    Eigen::Matrix<double, 6, 1> e;
-    e.head<3>() = pos - t.translation();
-    const Eigen::AngleAxisd err(rot * t.linear().transpose());
-    e.tail<3>() = err.angle() * err.axis();
-    const Eigen::Matrix<double, 6, 6> A = J * J.transpose() + lambda2 * Eigen::Matrix<double, 6, 6>::Identity();
-    const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> solver(A);
-    // dq = J+ e + (I - J+ J) z with J+ = J^T (J J^T + lambda^2 I)^-1; z pulls the posture towards rest.
-    const ArmVector z = 0.2 * (rest - q);
-    const Eigen::Matrix<double, 6, 1> Jz = J * z;
-    const ArmVector dq = J.transpose() * solver.solve(e) + z - J.transpose() * solver.solve(Jz);
-    q = (q + dq).cwiseMax(lower).cwiseMin(upper);
-    if (e.norm() < 1e-7) break;
-  }
-  return q;
 }
 
 // Gymnasium-Robotics' default Fetch camera (fetch_env.py, DEFAULT_CAMERA_CONFIG) and MuJoCo's default fovy.

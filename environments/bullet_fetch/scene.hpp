@@ -1,42 +1,20 @@
-// The Bullet side of the Fetch tasks: the arm as a btMultiBody built from the neutral robot model, a table,
-// one free object, and the gripper controller (damped-least-squares IK feeding joint position motors).
+// The Bullet side of the Fetch tasks: the arm as a btMultiBody built from the neutral robot model, a table, a
+// floor, one free object, and the joint motors that follow the IK's targets (arm.hpp).
 #pragma once
 
 #include <Eigen/Dense>
 #include <memory>
-#include <string>
 #include <vector>
 
 #include "aacher/robots/model.hpp"
+#include "arm.hpp"
 
 class btCollisionShape;
 class btDefaultCollisionConfiguration;
 
 namespace aacher::bullet_fetch {
 
-// The arm has 7 joints (checked when the chain is made); fixed sizes keep the IK allocation-free.
-constexpr int kArmDof = 7;
-using ArmVector = Eigen::Matrix<double, kArmDof, 1>;
-using ArmJacobian = Eigen::Matrix<double, 6, kArmDof>;
-
-// Forward kinematics and the Jacobian of the chain from the robot's root to the grip site.
-struct ArmChain {
-  struct Step {
-    Eigen::Isometry3d origin;  // joint frame in the parent link frame
-    Eigen::Vector3d axis;      // in the joint frame
-    int q_index;               // index into the arm's joint vector, -1 for a fixed joint
-    bool prismatic;
-  };
-  std::vector<Step> steps;                                 // root -> site
-  Eigen::Isometry3d site = Eigen::Isometry3d::Identity();  // the site in the last link's frame
-  std::vector<int> joints;                                 // model joint index of each arm coordinate, root first
-  ArmVector lower, upper;                                  // joint limits (+-inf for continuous joints)
-
-  // Site pose for arm coordinates q, with the robot's root at `base`; J (6 x n, linear rows first) if not null.
-  Eigen::Isometry3d forward(const ArmVector &q, const Eigen::Isometry3d &base, ArmJacobian *J) const;
-};
-
-ArmChain make_chain(const robots::RobotModel &model, const std::string &site_link);
+struct LinkPlan;  // one Bullet link's layout (scene_plan.hpp)
 
 // What a scene contains, fixed per task.
 struct SceneSpec {
@@ -87,8 +65,12 @@ class Scene {
   Eigen::Vector3d object_velr() const;
 
  private:
-  struct LinkPlan;
   struct World;
+  void make_static_shapes();                            // table, floor, object: the shapes outside the robot
+  void add_robot(World &w, const SceneStart &s) const;  // the multibody at the start posture, with its colliders
+  void add_motors(World &w) const;
+  void add_bodies(World &w, const Eigen::Vector3d &object_pos) const;  // floor, table, object
+
   SceneSpec spec_;
   std::vector<LinkPlan> plan_;                             // one per Bullet link, in Bullet order
   std::vector<int> arm_links_;                             // Bullet link of each arm coordinate
@@ -100,7 +82,10 @@ class Scene {
   btCollisionShape *floor_shape_ = nullptr;
   btCollisionShape *object_shape_ = nullptr;
   std::unique_ptr<btDefaultCollisionConfiguration> config_;  // outlives every world (their manifolds live in it)
-  std::unique_ptr<World> world_;
+  struct WorldDeleter {  // World is complete in scene_world.cpp only
+    void operator()(World *w) const;
+  };
+  std::unique_ptr<World, WorldDeleter> world_;
 };
 
 }  // namespace aacher::bullet_fetch
