@@ -4,7 +4,7 @@ find_package(urdfdom REQUIRED)
 find_package(assimp REQUIRED)
 find_library(AACHER_TINYXML_LIBRARY tinyxml REQUIRED)  # urdfdom's XML parser; the loop check reads the file with it
 
-add_library(aacher_robots STATIC src/urdf_loader.cpp src/render.cpp)
+add_library(aacher_robots STATIC src/urdf_loader.cpp src/mesh_loader.cpp src/model.cpp src/render.cpp)
 add_library(aacher::robots ALIAS aacher_robots)
 set_target_properties(aacher_robots PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(aacher_robots PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -1,9 +1,5 @@
 // load_urdf: a URDF read with urdfdom and its meshes with assimp into a RobotModel, every element checked (mesh
 // paths and refusals: robots/README.md).
-#include <assimp/postprocess.h>
-#include <assimp/scene.h>
-
-#include <assimp/Importer.hpp>
 #include <Eigen/Eigenvalues>
 #include <cmath>
 #include <console_bridge/console.h>
@@ -152,60 +148,113 @@ void check_tree(const std::string &xml, const std::string &file) {
   }
 }
 
-}  // namespace
-
-std::shared_ptr<const TriangleMesh> load_mesh(const std::string &path, const Eigen::Vector3d &scale) {
-  Assimp::Importer importer;
-  // PreTransformVertices bakes node transforms (and COLLADA units) into the vertices: one flat mesh.
-  const aiScene *scene = importer.ReadFile(path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
-                                                     aiProcess_PreTransformVertices | aiProcess_SortByPType);
-  if (!scene || !scene->mRootNode || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE))
-    throw LoadError(path + ": cannot read mesh: " + importer.GetErrorString());
-  auto mesh = std::make_shared<TriangleMesh>();
-  for (unsigned m = 0; m < scene->mNumMeshes; ++m) {
-    const aiMesh *am = scene->mMeshes[m];
-    if (!(am->mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;
-    const auto base = static_cast<uint32_t>(mesh->vertices.size());
-    for (unsigned v = 0; v < am->mNumVertices; ++v) {
-      const aiVector3D &p = am->mVertices[v];
-      mesh->vertices.emplace_back(static_cast<float>(p.x * scale.x()), static_cast<float>(p.y * scale.y()),
-                                  static_cast<float>(p.z * scale.z()));
-    }
-    for (unsigned f = 0; f < am->mNumFaces; ++f) {
-      const aiFace &face = am->mFaces[f];
-      if (face.mNumIndices != 3) continue;
-      mesh->triangles.push_back({base + face.mIndices[0], base + face.mIndices[1], base + face.mIndices[2]});
-    }
-  }
-  if (mesh->triangles.empty()) throw LoadError(path + ": mesh has no triangles");
-  return mesh;
-}
-
-RobotModel load_urdf(const std::string &path) {
+std::string read_text(const std::string &path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw LoadError(path + ": cannot open the file");
   std::stringstream buffer;
   buffer << in.rdbuf();
-  const std::string xml = buffer.str();
+  return buffer.str();
+}
 
+// urdfdom's model of the file, loops refused first; its reasons for refusing the file go into the error.
+urdf::ModelInterfaceSharedPtr parse(const std::string &xml, const std::string &path) {
   check_tree(xml, path);
-  urdf::ModelInterfaceSharedPtr src;
-  {
-    std::lock_guard<std::mutex> lock(console_mutex());
-    CaptureHandler capture;
-    console_bridge::useOutputHandler(&capture);
-    src = urdf::parseURDF(xml);
-    console_bridge::restorePreviousOutputHandler();
-    if (!src) fail(path, "not a valid URDF: " + (capture.messages.empty() ? "urdfdom refused it" : capture.messages));
+  std::lock_guard<std::mutex> lock(console_mutex());
+  CaptureHandler capture;
+  console_bridge::useOutputHandler(&capture);
+  urdf::ModelInterfaceSharedPtr src = urdf::parseURDF(xml);
+  console_bridge::restorePreviousOutputHandler();
+  if (!src) fail(path, "not a valid URDF: " + (capture.messages.empty() ? "urdfdom refused it" : capture.messages));
+  return src;
+}
+
+Inertial convert_inertial(const urdf::Inertial &in, const std::string &path, const std::string &where) {
+  Inertial out;
+  out.mass = in.mass;
+  out.origin = to_iso(in.origin);
+  out.inertia << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
+  if (!(in.mass > 0) || !std::isfinite(in.mass))
+    fail(path, where + " <inertial><mass value=\"" + std::to_string(in.mass) + "\"> must be positive");
+  if (!inertia_ok(out.inertia))
+    fail(path, where + " <inertial><inertia> is not positive definite or violates the triangle inequality");
+  return out;
+}
+
+// A link's inertial, visuals (with their colours) and collision geometry; its joints are added by the walk.
+Link convert_link(const urdf::Link &l, const std::string &path, const fs::path &urdf_dir) {
+  Link link;
+  link.name = l.name;
+  const std::string where = "<link name=\"" + l.name + "\">";
+  if (l.inertial) {
+    link.has_inertial = true;
+    link.inertial = convert_inertial(*l.inertial, path, where);
   }
-  const fs::path urdf_dir = fs::absolute(fs::path(path)).parent_path();
+  const auto &visuals = l.visual_array;
+  for (size_t k = 0; k < visuals.size(); ++k) {
+    if (!visuals[k]->geometry) fail(path, where + " <visual> has no geometry");
+    Geometry g = convert_geometry(*visuals[k]->geometry, visuals[k]->origin, path,
+                                  where + " <visual> " + std::to_string(k), urdf_dir);
+    if (visuals[k]->material) {
+      const urdf::Color &c = visuals[k]->material->color;
+      g.rgba = Eigen::Vector4d(c.r, c.g, c.b, c.a);
+    }
+    link.visuals.push_back(std::move(g));
+  }
+  const auto &collisions = l.collision_array;
+  for (size_t k = 0; k < collisions.size(); ++k) {
+    if (!collisions[k]->geometry) fail(path, where + " <collision> has no geometry");
+    link.collisions.push_back(convert_geometry(*collisions[k]->geometry, collisions[k]->origin, path,
+                                               where + " <collision> " + std::to_string(k), urdf_dir));
+  }
+  return link;
+}
 
-  RobotModel model;
-  model.name = src->getName();
-  model.source_file = fs::absolute(path).lexically_normal().string();
+// A joint's type, origin, axis, limits and dynamics; its parent and child links are set by the walk.
+Joint convert_joint(const urdf::Joint &j, const std::string &path) {
+  const std::string jw = "<joint name=\"" + j.name + "\">";
+  Joint joint;
+  joint.name = j.name;
+  switch (j.type) {
+    case urdf::Joint::REVOLUTE:
+      joint.type = Joint::Type::Revolute;
+      break;
+    case urdf::Joint::CONTINUOUS:
+      joint.type = Joint::Type::Continuous;
+      break;
+    case urdf::Joint::PRISMATIC:
+      joint.type = Joint::Type::Prismatic;
+      break;
+    case urdf::Joint::FIXED:
+      joint.type = Joint::Type::Fixed;
+      break;
+    default:
+      fail(path, jw + ": type must be revolute, continuous, prismatic or fixed");
+  }
+  joint.origin = to_iso(j.parent_to_joint_origin_transform);
+  const Eigen::Vector3d axis(j.axis.x, j.axis.y, j.axis.z);
+  if (joint.type != Joint::Type::Fixed) {
+    if (!(axis.norm() > 1e-9)) fail(path, jw + " <axis> must be non-zero");
+    joint.axis = axis.normalized();
+  }
+  if (j.limits && joint.type != Joint::Type::Fixed) {
+    joint.has_limits = joint.type != Joint::Type::Continuous;
+    joint.lower = j.limits->lower;
+    joint.upper = j.limits->upper;
+    joint.effort = j.limits->effort;
+    joint.velocity = j.limits->velocity;
+    if (joint.has_limits && !(joint.lower <= joint.upper)) fail(path, jw + " <limit>: lower > upper");
+  }
+  if (j.dynamics) {
+    joint.damping = j.dynamics->damping;
+    joint.friction = j.dynamics->friction;
+  }
+  return joint;
+}
 
-  // Walk the tree from the root breadth-first so joints come out in topological order.
-  const urdf::LinkConstSharedPtr root = src->getRoot();
+// Walks the tree from the root breadth-first, so joints come out in topological order.
+void walk_tree(const urdf::ModelInterface &src, const std::string &path, const fs::path &urdf_dir,
+               RobotModel &model) {
+  const urdf::LinkConstSharedPtr root = src.getRoot();
   if (!root) fail(path, "no root link");
   std::map<std::string, int> link_ids;
   std::queue<urdf::LinkConstSharedPtr> todo;
@@ -216,80 +265,12 @@ RobotModel load_urdf(const std::string &path) {
     if (link_ids.count(l->name)) fail(path, "<link name=\"" + l->name + "\"> is reached twice: the joints form a loop");
     const int id = static_cast<int>(model.links.size());
     link_ids[l->name] = id;
-    Link link;
-    link.name = l->name;
-    const std::string where = "<link name=\"" + l->name + "\">";
-    if (l->inertial) {
-      const urdf::Inertial &in = *l->inertial;
-      link.has_inertial = true;
-      link.inertial.mass = in.mass;
-      link.inertial.origin = to_iso(in.origin);
-      link.inertial.inertia << in.ixx, in.ixy, in.ixz, in.ixy, in.iyy, in.iyz, in.ixz, in.iyz, in.izz;
-      if (!(in.mass > 0) || !std::isfinite(in.mass))
-        fail(path, where + " <inertial><mass value=\"" + std::to_string(in.mass) + "\"> must be positive");
-      if (!inertia_ok(link.inertial.inertia))
-        fail(path, where + " <inertial><inertia> is not positive definite or violates the triangle inequality");
-    }
-    const auto &visuals = l->visual_array;
-    for (size_t k = 0; k < visuals.size(); ++k) {
-      if (!visuals[k]->geometry) fail(path, where + " <visual> has no geometry");
-      Geometry g = convert_geometry(*visuals[k]->geometry, visuals[k]->origin, path,
-                                    where + " <visual> " + std::to_string(k), urdf_dir);
-      if (visuals[k]->material) {
-        const urdf::Color &c = visuals[k]->material->color;
-        g.rgba = Eigen::Vector4d(c.r, c.g, c.b, c.a);
-      }
-      link.visuals.push_back(std::move(g));
-    }
-    const auto &collisions = l->collision_array;
-    for (size_t k = 0; k < collisions.size(); ++k) {
-      if (!collisions[k]->geometry) fail(path, where + " <collision> has no geometry");
-      link.collisions.push_back(convert_geometry(*collisions[k]->geometry, collisions[k]->origin, path,
-                                                 where + " <collision> " + std::to_string(k), urdf_dir));
-    }
-    model.links.push_back(std::move(link));
-
+    model.links.push_back(convert_link(*l, path, urdf_dir));
     for (const urdf::JointSharedPtr &j : l->child_joints) {
-      const std::string jw = "<joint name=\"" + j->name + "\">";
-      Joint joint;
-      joint.name = j->name;
-      switch (j->type) {
-        case urdf::Joint::REVOLUTE:
-          joint.type = Joint::Type::Revolute;
-          break;
-        case urdf::Joint::CONTINUOUS:
-          joint.type = Joint::Type::Continuous;
-          break;
-        case urdf::Joint::PRISMATIC:
-          joint.type = Joint::Type::Prismatic;
-          break;
-        case urdf::Joint::FIXED:
-          joint.type = Joint::Type::Fixed;
-          break;
-        default:
-          fail(path, jw + ": type must be revolute, continuous, prismatic or fixed");
-      }
+      Joint joint = convert_joint(*j, path);
       joint.parent_link = id;
-      joint.origin = to_iso(j->parent_to_joint_origin_transform);
-      const Eigen::Vector3d axis(j->axis.x, j->axis.y, j->axis.z);
-      if (joint.type != Joint::Type::Fixed) {
-        if (!(axis.norm() > 1e-9)) fail(path, jw + " <axis> must be non-zero");
-        joint.axis = axis.normalized();
-      }
-      if (j->limits && joint.type != Joint::Type::Fixed) {
-        joint.has_limits = joint.type != Joint::Type::Continuous;
-        joint.lower = j->limits->lower;
-        joint.upper = j->limits->upper;
-        joint.effort = j->limits->effort;
-        joint.velocity = j->limits->velocity;
-        if (joint.has_limits && !(joint.lower <= joint.upper)) fail(path, jw + " <limit>: lower > upper");
-      }
-      if (j->dynamics) {
-        joint.damping = j->dynamics->damping;
-        joint.friction = j->dynamics->friction;
-      }
-      const urdf::LinkConstSharedPtr child = src->getLink(j->child_link_name);
-      if (!child) fail(path, jw + ": child link '" + j->child_link_name + "' does not exist");
+      const urdf::LinkConstSharedPtr child = src.getLink(j->child_link_name);
+      if (!child) fail(path, "<joint name=\"" + j->name + "\">: child link '" + j->child_link_name + "' does not exist");
       // Child ids are assigned in BFS order: its id is the current count plus the queue length.
       joint.child_link = static_cast<int>(model.links.size() + todo.size());
       model.links[id].child_joints.push_back(static_cast<int>(model.joints.size()));
@@ -299,8 +280,12 @@ RobotModel load_urdf(const std::string &path) {
   }
   for (size_t j = 0; j < model.joints.size(); ++j)
     model.links[model.joints[j].child_link].parent_joint = static_cast<int>(j);
-  if (model.links.size() != src->links_.size())
+  if (model.links.size() != src.links_.size())
     fail(path, "some links are not connected to the root link '" + root->name + "'");
+}
+
+// What the walk cannot see link by link: every moved link has mass, and the joints are in topological order.
+void check_model(const RobotModel &model, const std::string &path) {
   // A link moved by a joint needs mass; massless links are fine only when welded (fixed) to something.
   for (const Joint &j : model.joints) {
     const Link &c = model.links[j.child_link];
@@ -312,48 +297,18 @@ RobotModel load_urdf(const std::string &path) {
     const int p = model.joints[j].parent_link;
     if (p != model.root_link && model.links[p].parent_joint >= static_cast<int>(j)) fail(path, "internal: joint order");
   }
+}
+
+}  // namespace
+
+RobotModel load_urdf(const std::string &path) {
+  const urdf::ModelInterfaceSharedPtr src = parse(read_text(path), path);
+  RobotModel model;
+  model.name = src->getName();
+  model.source_file = fs::absolute(path).lexically_normal().string();
+  walk_tree(*src, path, fs::absolute(fs::path(path)).parent_path(), model);
+  check_model(model, path);
   return model;
-}
-
-int RobotModel::link_index(const std::string &n) const {
-  for (size_t i = 0; i < links.size(); ++i)
-    if (links[i].name == n) return static_cast<int>(i);
-  return -1;
-}
-
-int RobotModel::joint_index(const std::string &n) const {
-  for (size_t i = 0; i < joints.size(); ++i)
-    if (joints[i].name == n) return static_cast<int>(i);
-  return -1;
-}
-
-std::vector<int> RobotModel::movable_joints() const {
-  std::vector<int> out;
-  for (size_t i = 0; i < joints.size(); ++i)
-    if (joints[i].type != Joint::Type::Fixed) out.push_back(static_cast<int>(i));
-  return out;
-}
-
-std::vector<Eigen::Isometry3d> RobotModel::link_poses(const std::vector<double> &q,
-                                                      const Eigen::Isometry3d &base) const {
-  const std::vector<int> movable = movable_joints();
-  if (q.size() != movable.size())
-    throw std::invalid_argument("link_poses: expected " + std::to_string(movable.size()) + " joint positions, got " +
-                                std::to_string(q.size()));
-  std::vector<double> qj(joints.size(), 0.0);
-  for (size_t k = 0; k < movable.size(); ++k) qj[movable[k]] = q[k];
-  std::vector<Eigen::Isometry3d> poses(links.size(), Eigen::Isometry3d::Identity());
-  poses[root_link] = base;
-  for (size_t j = 0; j < joints.size(); ++j) {
-    const Joint &jt = joints[j];
-    Eigen::Isometry3d motion = Eigen::Isometry3d::Identity();
-    if (jt.type == Joint::Type::Revolute || jt.type == Joint::Type::Continuous)
-      motion.linear() = Eigen::AngleAxisd(qj[j], jt.axis).toRotationMatrix();
-    else if (jt.type == Joint::Type::Prismatic)
-      motion.translation() = qj[j] * jt.axis;
-    poses[jt.child_link] = poses[jt.parent_link] * jt.origin * motion;
-  }
-  return poses;
 }
 
 }  // namespace aacher::robots
