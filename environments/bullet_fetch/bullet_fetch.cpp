@@ -6,6 +6,7 @@
 #include <cstring>
 #include <random>
 
+#include "aacher/fetch_observation.hpp"
 #include "aacher/plugin.hpp"
 #include "aacher/render.hpp"
 #include "aacher/robots/render.hpp"
@@ -90,7 +91,7 @@ class FetchEnv : public sdk::GoalEnv, public sdk::Renderable {
  public:
   FetchEnv(const Task &task, const sdk::Settings &s)
       : task_(task),
-        spaces_(task.has_object ? 25 : 10, 3, 4, 1.0f, kMaxSteps),
+        spaces_(task.has_object ? sdk::kFetchObservationDim : sdk::kFetchReachObservationDim, 3, 4, 1.0f, kMaxSteps),
         reward_(3, s.get_string("reward_type") == "dense", s.get_float("distance_threshold")) {
     accumulated_ = s.get_string("grip_command") == "accumulated";
     const std::string urdf = s.get_string("urdf");
@@ -262,46 +263,33 @@ class FetchEnv : public sdk::GoalEnv, public sdk::Renderable {
     return g;
   }
 
-  // [grip_pos, object_pos, object_rel_pos, gripper_state, object_rot, object_velp, object_velr, grip_velp,
-  //  gripper_vel]; velocities times dt, as Gymnasium-Robotics does. Reach: [grip_pos, gripper_state, grip_velp,
-  //  gripper_vel].
+  // Gymnasium-Robotics' layout (aacher/fetch_observation.hpp) from the scene's state.
   void write_obs(float *const *obs) const {
+    sdk::FetchState s;
     ArmJacobian J;
-    const ArmVector q = scene_->arm_q();
-    const Eigen::Vector3d grip = chain_.forward(q, base_, &J).translation();
-    const Eigen::Vector3d grip_velp = (J.topRows<3>() * scene_->arm_qd()) * kDt;
-    const Eigen::Vector2d fq = scene_->finger_q(), fqd = scene_->finger_qd() * kDt;
-    float *o = obs[0];
-    int i = 0;
-    auto put = [&](const auto &v) {
-      for (Eigen::Index k = 0; k < v.size(); ++k) o[i++] = static_cast<float>(v[k]);
-    };
-    Eigen::Vector3d object = grip;
-    if (task_.has_object) {
-      object = scene_->object_pos();
-      const Eigen::Matrix3d R = scene_->object_rot();
-      // Roll-pitch-yaw of R = Rz(yaw) Ry(pitch) Rx(roll).
-      const Eigen::Vector3d euler(std::atan2(R(2, 1), R(2, 2)), std::asin(std::clamp(-R(2, 0), -1.0, 1.0)),
-                                  std::atan2(R(1, 0), R(0, 0)));
-      put(grip);
-      put(object);
-      put(Eigen::Vector3d(object - grip));
-      put(fq);
-      put(euler);
-      put(Eigen::Vector3d(scene_->object_velp() * kDt - grip_velp));
-      put(Eigen::Vector3d(scene_->object_velr() * kDt));
-      put(grip_velp);
-      put(fqd);
-    } else {
-      put(grip);
-      put(fq);
-      put(grip_velp);
-      put(fqd);
-    }
+    const Eigen::Vector3d grip = chain_.forward(scene_->arm_q(), base_, &J).translation();
+    const Eigen::Vector3d grip_velp = J.topRows<3>() * scene_->arm_qd();
+    const Eigen::Vector2d fq = scene_->finger_q(), fqd = scene_->finger_qd();
     for (int k = 0; k < 3; ++k) {
-      obs[1][k] = static_cast<float>(object[k]);
-      obs[2][k] = static_cast<float>(goal_[k]);
+      s.grip_pos[k] = grip[k];
+      s.grip_velp[k] = grip_velp[k];
     }
+    for (int k = 0; k < 2; ++k) {
+      s.finger_q[k] = fq[k];
+      s.finger_qd[k] = fqd[k];
+    }
+    if (task_.has_object) {
+      const Eigen::Vector3d p = scene_->object_pos(), v = scene_->object_velp(), w = scene_->object_velr();
+      const Eigen::Matrix3d R = scene_->object_rot();
+      for (int k = 0; k < 3; ++k) {
+        s.object_pos[k] = p[k];
+        s.object_velp[k] = v[k];
+        s.object_velr[k] = w[k];
+        for (int c = 0; c < 3; ++c) s.object_rot[3 * k + c] = R(k, c);
+      }
+    }
+    sdk::write_fetch_observation(s, task_.has_object, kDt, obs[0], obs[1]);
+    for (int k = 0; k < 3; ++k) obs[2][k] = static_cast<float>(goal_[k]);
   }
 
   const Task &task_;

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "aacher/fetch_observation.hpp"
 #include "aacher/plugin.hpp"
 
 namespace {
@@ -53,7 +54,7 @@ class Env : public sdk::GoalEnv {
  public:
   Env(const Task &task, const sdk::Settings &s)
       : task_(task),
-        spaces_(task.has_object ? 25 : 10, 3, 4, 1.0f, kMaxSteps),
+        spaces_(task.has_object ? sdk::kFetchObservationDim : sdk::kFetchReachObservationDim, 3, 4, 1.0f, kMaxSteps),
         reward_(3, s.get_string("reward_type") == "dense", s.get_float("distance_threshold")) {
     const std::string assets = s.get_string("assets");
     if (assets.empty())
@@ -201,44 +202,23 @@ class Env : public sdk::GoalEnv {
     std::copy(v + 3, v + 6, lin);
   }
 
+  // Gymnasium-Robotics' layout (aacher/fetch_observation.hpp) from the sites and joints it reads.
   void write_obs(float *const *obs) const {
-    constexpr double dt = kSubsteps * 0.002;
-    const double *grip = d_->site_xpos + 3 * grip_site_;
-    double grip_v[3], grip_w[3];
-    site_velocity(grip_site_, grip_v, grip_w);
-    float *o = obs[0];
-    int i = 0;
-    auto put = [&](double v) { o[i++] = static_cast<float>(v); };
-    const double *ag = grip;
-    for (int k = 0; k < 3; ++k) put(grip[k]);
+    sdk::FetchState s;
+    double grip_w[3];
+    std::copy(d_->site_xpos + 3 * grip_site_, d_->site_xpos + 3 * grip_site_ + 3, s.grip_pos);
+    site_velocity(grip_site_, s.grip_velp, grip_w);
+    for (int k = 0; k < 2; ++k) {
+      s.finger_q[k] = d_->qpos[finger_q_[k]];
+      s.finger_qd[k] = d_->qvel[finger_v_[k]];
+    }
     if (task_.has_object) {
-      const double *p = d_->site_xpos + 3 * object_site_, *R = d_->site_xmat + 9 * object_site_;
-      double v[3], w[3];
-      site_velocity(object_site_, v, w);
-      // rotations.mat2euler of the site's frame.
-      const double cy = std::sqrt(R[8] * R[8] + R[5] * R[5]);
-      const bool regular = cy > 4 * 2.220446049250313e-16;
-      const double euler[3] = {regular ? -std::atan2(R[5], R[8]) : 0.0, -std::atan2(-R[2], cy),
-                               regular ? -std::atan2(R[1], R[0]) : -std::atan2(-R[3], R[4])};
-      for (int k = 0; k < 3; ++k) put(p[k]);
-      for (int k = 0; k < 3; ++k) put(p[k] - grip[k]);
-      put(d_->qpos[finger_q_[0]]);
-      put(d_->qpos[finger_q_[1]]);
-      for (double e : euler) put(e);
-      for (int k = 0; k < 3; ++k) put((v[k] - grip_v[k]) * dt);
-      for (int k = 0; k < 3; ++k) put(w[k] * dt);
-      ag = p;
-    } else {
-      put(d_->qpos[finger_q_[0]]);
-      put(d_->qpos[finger_q_[1]]);
+      std::copy(d_->site_xpos + 3 * object_site_, d_->site_xpos + 3 * object_site_ + 3, s.object_pos);
+      std::copy(d_->site_xmat + 9 * object_site_, d_->site_xmat + 9 * object_site_ + 9, s.object_rot);
+      site_velocity(object_site_, s.object_velp, s.object_velr);
     }
-    for (int k = 0; k < 3; ++k) put(grip_v[k] * dt);
-    put(d_->qvel[finger_v_[0]] * dt);
-    put(d_->qvel[finger_v_[1]] * dt);
-    for (int k = 0; k < 3; ++k) {
-      obs[1][k] = static_cast<float>(ag[k]);
-      obs[2][k] = static_cast<float>(goal_[k]);
-    }
+    sdk::write_fetch_observation(s, task_.has_object, kSubsteps * 0.002, obs[0], obs[1]);
+    for (int k = 0; k < 3; ++k) obs[2][k] = static_cast<float>(goal_[k]);
   }
 
   const Task &task_;

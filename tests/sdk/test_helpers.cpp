@@ -1,8 +1,11 @@
-// The SDK's header-only helpers: the seeded stream (rng.hpp) and the file helpers (file_io.hpp).
+// The SDK's header-only helpers: the seeded stream (rng.hpp), the file helpers (file_io.hpp), the thread pool
+// (thread_pool.hpp) and the Fetch observation (fetch_observation.hpp).
 #include <gtest/gtest.h>
 
 #include <sys/stat.h>
 
+#include <algorithm>
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
@@ -11,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "aacher/fetch_observation.hpp"
 #include "aacher/file_io.hpp"
 #include "aacher/rng.hpp"
 #include "aacher/thread_pool.hpp"
@@ -112,4 +116,98 @@ TEST(ThreadPool, RunsEveryTaskOnce) {
       for (size_t i = 0; i < n; ++i) EXPECT_EQ(hits[i].load(), 20) << "threads " << threads << " n " << n << " i " << i;
     }
   }
+}
+
+// Gymnasium-Robotics' rotations.mat2euler on these matrices (quat2mat of the quaternions in the comments, and
+// euler2mat of (0.3, pi/2, -0.4), where cos(pitch) is below its 4 eps), printed by its rotations.py.
+TEST(FetchObservation, Mat2EulerMatchesGymnasiumRobotics) {
+  struct Case {
+    double R[9], euler[3];
+  };
+  const Case cases[] = {
+      {{0.7955112219451372, -0.5685785536159601, -0.2094763092269327, 0.3291770573566085, 0.6957605985037407,
+        -0.6384039900249376, 0.5087281795511222, 0.4389027431421446, 0.740648379052369},  // quat (0.9 0.3 -0.2 0.25)
+       {0.7113925168006869, -0.21103935585679903, 0.6205459579575329}},
+      {{0.5641025641025641, -0.7435897435897436, 0.35897435897435903, -0.4871794871794872, 0.05128205128205132,
+        0.8717948717948718, -0.6666666666666667, -0.6666666666666667, -0.33333333333333326},  // (0.5 -0.6 0.4 0.1)
+       {-1.9359977765830696, 0.36716877638838, 0.9218007677983957}},
+      {{-0.28000000000000025, 0.96, 0.0, 0.96, 0.28, 0.0, 0.0, 0.0, -1.0},  // (0 0.6 0.8 0): pi about (0.6, 0.8, 0)
+       {-3.141592653589793, 0.0, -1.8545904360032246}},
+      {{5.639871990625563e-17, 2.384499632187786e-17, 1.0, -0.09983341664682821, 0.9950041652780257,
+        -1.8095393758558692e-17, -0.9950041652780257, -0.09983341664682821, 5.849748867581718e-17},
+       {0.0, 1.5707963267948966, -0.10000000000000006}},
+  };
+  for (const Case &c : cases) {
+    double e[3];
+    aacher::sdk::mat2euler(c.R, e);
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(e[k], c.euler[k], 1e-14) << "angle " << k << " of R[0] = " << c.R[0];
+  }
+}
+
+// R = Rx(a) Ry(b) Rz(c) gives back (a, b, c) for a, c in (-pi, pi) and b in (-pi/2, pi/2).
+TEST(FetchObservation, Mat2EulerInvertsRxRyRz) {
+  using M = std::array<double, 9>;
+  auto mul = [](const M &x, const M &y) {
+    M z{};
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c)
+        for (int k = 0; k < 3; ++k) z[3 * r + c] += x[3 * r + k] * y[3 * k + c];
+    return z;
+  };
+  aacher::Rng rng(4);
+  for (int i = 0; i < 200; ++i) {
+    const double a = rng.uniform(-3.1, 3.1), b = rng.uniform(-1.5, 1.5), c = rng.uniform(-3.1, 3.1);
+    const M rx = {1, 0, 0, 0, std::cos(a), -std::sin(a), 0, std::sin(a), std::cos(a)};
+    const M ry = {std::cos(b), 0, std::sin(b), 0, 1, 0, -std::sin(b), 0, std::cos(b)};
+    const M rz = {std::cos(c), -std::sin(c), 0, std::sin(c), std::cos(c), 0, 0, 0, 1};
+    const M R = mul(mul(rx, ry), rz);
+    double e[3];
+    aacher::sdk::mat2euler(R.data(), e);
+    EXPECT_NEAR(e[0], a, 1e-9);
+    EXPECT_NEAR(e[1], b, 1e-9);
+    EXPECT_NEAR(e[2], c, 1e-9);
+  }
+}
+
+// Every slot of fetch_env.py's observation, with and without an object.
+TEST(FetchObservation, WritesGymnasiumRoboticsLayout) {
+  aacher::sdk::FetchState s;
+  const double grip[3] = {1.1, 0.7, 0.5}, gv[3] = {0.25, -0.5, 1.0}, obj[3] = {1.3, 0.9, 0.42};
+  const double ov[3] = {2.0, 1.5, -0.25}, ow[3] = {3.0, -4.0, 5.0}, fq[2] = {0.01, 0.02}, fqd[2] = {0.5, -0.25};
+  std::copy(grip, grip + 3, s.grip_pos);
+  std::copy(gv, gv + 3, s.grip_velp);
+  std::copy(obj, obj + 3, s.object_pos);
+  std::copy(ov, ov + 3, s.object_velp);
+  std::copy(ow, ow + 3, s.object_velr);
+  std::copy(fq, fq + 2, s.finger_q);
+  std::copy(fqd, fqd + 2, s.finger_qd);
+  const double yaw = 0.5;  // about z: Euler (0, 0, 0.5)
+  const double R[9] = {std::cos(yaw), -std::sin(yaw), 0, std::sin(yaw), std::cos(yaw), 0, 0, 0, 1};
+  std::copy(R, R + 9, s.object_rot);
+  const double dt = 0.04;
+  std::vector<float> o(aacher::sdk::kFetchObservationDim, NAN);
+  float ag[3];
+  aacher::sdk::write_fetch_observation(s, true, dt, o.data(), ag);
+  const std::vector<double> want = {
+      1.1, 0.7, 0.5,                                            // grip_pos
+      1.3, 0.9, 0.42,                                           // object_pos
+      1.3 - 1.1, 0.9 - 0.7, 0.42 - 0.5,                         // object_rel_pos
+      0.01, 0.02,                                               // gripper_state
+      0, 0, 0.5,                                                // object_rot
+      2.0 * dt - 0.25 * dt, 1.5 * dt + 0.5 * dt, -0.25 * dt - 1.0 * dt,  // object_velp - grip_velp
+      3.0 * dt, -4.0 * dt, 5.0 * dt,                            // object_velr
+      0.25 * dt, -0.5 * dt, 1.0 * dt,                           // grip_velp
+      0.5 * dt, -0.25 * dt};                                    // gripper_vel
+  ASSERT_EQ(want.size(), o.size());
+  for (size_t k = 0; k < o.size(); ++k) EXPECT_FLOAT_EQ(o[k], float(want[k])) << "observation[" << k << "]";
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(ag[k], float(obj[k]));
+
+  std::vector<float> reach(aacher::sdk::kFetchReachObservationDim + 1, NAN);  // one more: nothing written there
+  aacher::sdk::write_fetch_observation(s, false, dt, reach.data(), ag);
+  const std::vector<double> want_reach = {1.1,      0.7,       0.5,      0.01,     0.02,
+                                          0.25 * dt, -0.5 * dt, 1.0 * dt, 0.5 * dt, -0.25 * dt};
+  for (size_t k = 0; k < want_reach.size(); ++k)
+    EXPECT_FLOAT_EQ(reach[k], float(want_reach[k])) << "reach[" << k << "]";
+  EXPECT_TRUE(std::isnan(reach.back()));
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(ag[k], float(grip[k]));
 }
