@@ -15,3 +15,9 @@ gtest_discover_tests(test_sdk TEST_PREFIX "sdk." DISCOVERY_TIMEOUT 60)
 add_test(NAME sdk.out_of_tree_plugin
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/out_of_tree.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/out_of_tree $<$<TARGET_EXISTS:aacher>:$<TARGET_FILE:aacher>>)
+
+# Every field and function pointer of the public C headers has a threading class plugin.h defines and a doc.
+if(Python3_EXECUTABLE)
+  add_test(NAME sdk.header_docs
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/check_header_docs.py ${PROJECT_SOURCE_DIR}/sdk/include/aacher)
+endif()

@@ -14,32 +14,36 @@ extern "C" {
 
 /* AACHER_AGENT_INTERFACE, "aacher.agent/1", is defined in plugin.h. */
 
-/* What the agent learns on, given once to setup(). */
+/* What the agent learns on, given once to setup(): the struct and its arrays are valid during that call only
+ * (the agent copies what it keeps), but for `reward`. */
 typedef struct aacher_agent_setup {
-  uint32_t obs_dim;                 /* elements of "observation" */
-  uint32_t goal_dim;                /* elements of "achieved_goal" and "desired_goal" */
-  uint32_t action_dim;              /* elements of the action */
-  const float *action_low;          /* action_dim values */
-  const float *action_high;         /* action_dim values */
-  uint32_t max_episode_steps;       /* T: the longest episode store_episodes() will see */
-  const aacher_goal_reward *reward; /* HER relabelling; valid until the agent is destroyed */
-  const char *env_id;               /* descriptor id of the env, recorded in checkpoints */
-  uint64_t seed;                    /* seeds every random stream of the agent */
-  uint32_t threads;                 /* worker threads the agent may use (>= 1) */
+  uint32_t obs_dim;                 /* [instance] elements of "observation" */
+  uint32_t goal_dim;                /* [instance] elements of "achieved_goal" and "desired_goal" */
+  uint32_t action_dim;              /* [instance] elements of the action */
+  const float *action_low;          /* [instance] action_dim lower bounds, in the env's action units */
+  const float *action_high;         /* [instance] action_dim upper bounds, in the env's action units */
+  uint32_t max_episode_steps;       /* [instance] T: the longest episode store_episodes() will see, in steps */
+  const aacher_goal_reward *reward; /* [instance] HER relabelling; valid until the agent is destroyed */
+  const char *env_id;               /* [instance] descriptor id of the env, recorded in checkpoints */
+  uint64_t seed;                    /* [instance] seeds every random stream of the agent */
+  uint32_t threads;                 /* [instance] worker threads the agent may use (>= 1) */
 } aacher_agent_setup;
 
 /* One finished episode of T = steps transitions (T <= max_episode_steps; shorter when truncated early).
  * All arrays are row-major and only read during the call. */
 typedef struct aacher_episode {
-  uint32_t steps;              /* T */
-  const float *obs;            /* (T+1) x obs_dim */
-  const float *achieved_goal;  /* (T+1) x goal_dim */
-  const float *desired_goal;   /* T x goal_dim */
-  const float *actions;        /* T x action_dim */
+  uint32_t steps;              /* [instance] T, in steps (at most max_episode_steps) */
+  const float *obs;            /* [instance] (T+1) x obs_dim: the observation before each step and after the last */
+  const float *achieved_goal;  /* [instance] (T+1) x goal_dim, likewise */
+  const float *desired_goal;   /* [instance] T x goal_dim: the goal at each step */
+  const float *actions;        /* [instance] T x action_dim: the action of each step, in the env's action units */
 } aacher_episode;
 
+/* One entry of metrics(). */
 typedef struct aacher_metric {
-  const char *name;  /* e.g. "train/critic_loss"; baselines' names where they exist */
+  const char *name;  /* [instance] e.g. "train/critic_loss"; baselines' names where they exist */
+  /* [instance] Its value in the unit its name implies: a loss as the agent computes it, a mean or standard
+   * deviation in the units of what it summarises, a count, a rate in 0..1. NaN when there is none yet. */
   double value;
 } aacher_metric;
 
@@ -47,10 +51,10 @@ typedef struct aacher_metric {
 
 typedef struct aacher_agent aacher_agent;
 struct aacher_agent {
-  const aacher_descriptor *descriptor;
-  void *agent_data;
+  const aacher_descriptor *descriptor; /* [thread-safe] the descriptor this instance was created from */
+  void *agent_data;                    /* [instance] the plugin's own state; the host never touches it */
 
-  /* [instance] Frees the instance. */
+  /* [instance] Frees the instance; the host calls it once, never with NULL, and never uses `self` after. */
   void (*destroy)(aacher_agent *self);
   /* [instance] The message of the last failed call, "" if none. Valid until the next call. */
   const char *(*last_error)(const aacher_agent *self);
@@ -104,17 +108,17 @@ typedef struct aacher_terminal_episodes {
 
 #define AACHER_COLLECTIVE_EXTENSION "aacher.collective/1"
 
+/* The table the host returns from get_extension(AACHER_COLLECTIVE_EXTENSION); valid until deinit(). */
 typedef struct aacher_collective {
-  uint32_t rank; /* this worker, 0..size-1 */
-  uint32_t size; /* number of workers */
-  /* [instance-of-caller] Element-wise sum of `data` (n floats) over all workers, in place. Every worker
-   * calls it in the same order with the same n. */
+  uint32_t rank; /* [thread-safe] this worker, 0..size-1 */
+  uint32_t size; /* [thread-safe] number of workers (>= 1) */
+  /* [collective] Element-wise sum of `data` (n floats) over all workers, in place. */
   aacher_status (*allreduce_sum_f32)(const struct aacher_collective *self, float *data, uint64_t n);
-  /* Same, for doubles (normaliser sums and counts). */
+  /* [collective] Element-wise sum of `data` (n doubles) over all workers, in place (normaliser sums and counts). */
   aacher_status (*allreduce_sum_f64)(const struct aacher_collective *self, double *data, uint64_t n);
-  /* Overwrites `data` (n bytes) on every worker with rank 0's. */
+  /* [collective] Overwrites `data` (n bytes) on every worker with rank 0's. */
   aacher_status (*broadcast)(const struct aacher_collective *self, void *data, uint64_t n);
-  void *collective_data;
+  void *collective_data; /* [thread-safe] the host's; a plugin never touches it */
 } aacher_collective;
 
 #ifdef __cplusplus

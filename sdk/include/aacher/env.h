@@ -32,30 +32,33 @@ typedef int32_t aacher_dtype;
 
 /* A tensor description, as Gymnasium's Box. */
 typedef struct aacher_tensor_spec {
-  const char *name;              /* e.g. "observation", "achieved_goal", "desired_goal", "action" */
-  aacher_dtype dtype;
-  uint32_t rank;                 /* 0..AACHER_MAX_RANK; numel = product of shape[0..rank) (1 for rank 0) */
-  int64_t shape[AACHER_MAX_RANK];
-  const float *low;              /* numel lower bounds, or NULL when unbounded */
-  const float *high;             /* numel upper bounds, or NULL when unbounded */
+  const char *name;               /* [thread-safe] e.g. "observation", "achieved_goal", "desired_goal", "action" */
+  aacher_dtype dtype;             /* [thread-safe] the element type: AACHER_DTYPE_F32, the only one in v1 */
+  uint32_t rank;                  /* [thread-safe] 0..AACHER_MAX_RANK; numel = product of shape[0..rank), 1 for 0 */
+  int64_t shape[AACHER_MAX_RANK]; /* [thread-safe] the first `rank` sizes, each >= 1; the rest unused */
+  const float *low;               /* [thread-safe] numel lower bounds, in the tensor's units, or NULL when unbounded */
+  const float *high;              /* [thread-safe] numel upper bounds, in the tensor's units, or NULL when unbounded */
 } aacher_tensor_spec;
 
 /* The shapes of an env instance. Valid for the instance's lifetime. */
 typedef struct aacher_env_spec {
-  uint32_t observation_count;                  /* number of observation tensors */
-  const aacher_tensor_spec *observations;      /* in the order of the buffers passed to reset/step */
-  aacher_tensor_spec action;                   /* a rank-1 bounded box */
-  uint32_t max_episode_steps;                  /* the time limit: step number at which truncated is set */
+  uint32_t observation_count;             /* [thread-safe] number of observation tensors */
+  const aacher_tensor_spec *observations; /* [thread-safe] in the order of the buffers passed to reset/step */
+  aacher_tensor_spec action;              /* [thread-safe] a rank-1 bounded box */
+  uint32_t max_episode_steps;             /* [thread-safe] the time limit: step number at which truncated is set */
 } aacher_env_spec;
 
-/* What one step returned. */
+/* What one step returned: the caller's struct, filled by step(). */
 typedef struct aacher_step_result {
+  /* [instance] The step's reward, in the task's own units (the Fetch and AUBO tasks: -1 or 0 sparse, minus the
+   * goal distance in metres or radians dense). Rounded to float it equals compute_reward on the goals the step
+   * wrote. */
   double reward;
-  int32_t terminated; /* 1 if the task reached a terminal state */
-  int32_t truncated;  /* 1 if the episode was cut short: time limit, safety stop, collision... */
-  int32_t success;    /* 1 if the task counts as solved at this step, 0 if not */
-  /* NULL, or a JSON object with extra facts, e.g. {"reason":"protective stop"}. Valid until the next call
-   * on this instance. */
+  int32_t terminated; /* [instance] 1 if the task reached a terminal state, else 0 */
+  int32_t truncated;  /* [instance] 1 if the episode was cut short: time limit, safety stop, collision..., else 0 */
+  int32_t success;    /* [instance] 1 if the task counts as solved at this step, 0 if not */
+  /* [instance] NULL, or a JSON object with extra facts, e.g. {"reason":"protective stop"}. Valid until the next
+   * call on this instance. */
   const char *info;
 } aacher_step_result;
 
@@ -63,10 +66,10 @@ typedef struct aacher_step_result {
 
 typedef struct aacher_env aacher_env;
 struct aacher_env {
-  const aacher_descriptor *descriptor; /* what this instance was created from */
-  void *env_data;                      /* the plugin's */
+  const aacher_descriptor *descriptor; /* [thread-safe] the descriptor this instance was created from */
+  void *env_data;                      /* [instance] the plugin's own state; the host never touches it */
 
-  /* [instance] Frees the instance. NULL-safe for the host: never called twice. */
+  /* [instance] Frees the instance; the host calls it once, never with NULL, and never uses `self` after. */
   void (*destroy)(aacher_env *self);
   /* [instance] The message of the last failed call, "" if none. Valid until the next call. */
   const char *(*last_error)(const aacher_env *self);
@@ -88,25 +91,25 @@ struct aacher_env {
  * touches a simulator or a robot. */
 typedef struct aacher_goal_reward aacher_goal_reward;
 struct aacher_goal_reward {
-  void *reward_data;        /* the plugin's */
-  uint32_t goal_dim;        /* elements per goal */
+  void *reward_data;        /* [thread-safe] the plugin's, read-only once created; the host never touches it */
+  uint32_t goal_dim;        /* [thread-safe] elements per goal */
   /* [thread-safe] reward[k] = r(achieved[k], desired[k]) for k < n; goals are n x goal_dim, row-major.
    * Equals the reward step() reports for the same goals. */
   aacher_status (*compute_reward)(const aacher_goal_reward *self, uint32_t n, const float *achieved,
                                   const float *desired, float *reward);
-  /* [thread-safe] success[k] = 1.0f if achieved[k] solves desired[k], else 0.0f. */
+  /* [thread-safe] success[k] = 1.0f if achieved[k] solves desired[k], else 0.0f, for k < n. Agrees with the
+   * `success` step() reports for the same goals. */
   aacher_status (*is_success)(const aacher_goal_reward *self, uint32_t n, const float *achieved,
                               const float *desired, float *success);
-  /* [main-thread] Frees it. */
+  /* [main-thread] Frees it; the host calls it once, after its last compute_reward or is_success. */
   void (*destroy)(aacher_goal_reward *self);
 };
 
-/* The extension table a goal env returns for AACHER_GOAL_ENV_EXTENSION. */
+/* The extension table a goal env returns for AACHER_GOAL_ENV_EXTENSION; valid for the instance's lifetime. */
 typedef struct aacher_goal_env {
-  /* Indices into spec()->observations of the three HER keys. */
-  uint32_t observation_index;
-  uint32_t achieved_goal_index;
-  uint32_t desired_goal_index;
+  uint32_t observation_index;   /* [thread-safe] index into spec()->observations of "observation" */
+  uint32_t achieved_goal_index; /* [thread-safe] index of "achieved_goal" */
+  uint32_t desired_goal_index;  /* [thread-safe] index of "desired_goal" */
   /* [instance] Creates a reward function with this instance's reward settings. It stays valid after the
    * instance is destroyed (until deinit) and must be freed with its destroy(). NULL on failure (last_error). */
   aacher_goal_reward *(*create_reward)(const aacher_env *self);

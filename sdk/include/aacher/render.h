@@ -19,7 +19,8 @@ extern "C" {
 
 /* The table an env returns for AACHER_RENDER_EXTENSION. Valid for the instance's lifetime. */
 typedef struct aacher_render {
-  /* Simulated seconds between two steps (e.g. 0.04), so one frame per step plays in real time; 0 if unknown. */
+  /* [thread-safe] Simulated seconds between two steps (e.g. 0.04), so one frame per step plays in real time; 0
+   * if unknown. */
   double step_seconds;
   /* [instance] Draws the state after the last reset or step from the env's fixed camera into `rgb`: width x
    * height pixels of 3 bytes (red, green, blue), row by row from the top-left, so width * height * 3 bytes.
