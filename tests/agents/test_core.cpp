@@ -388,9 +388,15 @@ TEST(Learner, StoreEpisodesStoresNoneWhenOneIsRefused) {
   EXPECT_EQ(L.obs_stats().count, 0.0);
 }
 
-// Without LayerNorm every coordinate must match. With it, a 1e-3 step crosses a ReLU kink for a few
-// coordinates (LayerNorm centres each sample's units around 0), so up to 10% may differ there; a wrong
-// gradient differs almost everywhere.
+// Every coordinate of the analytic gradients against finite differences of the float losses with steps of
+// 1e-3. Where no ReLU changes sign within the step, the loss is smooth there and the central difference must
+// match (its error, about 1e-5 from the third derivative plus 1e-4 from float rounding, is well inside the
+// tolerance). A ReLU input can lie closer to 0 than the step changes it: actor 0's second hidden layer has
+// one at -1.2e-4 on a sample of this batch, and with LayerNorm a step in any parameter that feeds the layer
+// moves it (through the layer's mean and variance): 14 of A1C1's 170 actor gradients and 10 of A2C3's 340
+// differed from the central difference by 6-150 %. Such a kink shows itself as one-sided differences that disagree; there the
+// gradient must match the one-sided difference on the side without the kink (the ReLU's derivative at 0 is
+// that of one side, so a kink at the point itself is covered too).
 void check_ensemble_gradients(uint32_t D, uint32_t P, bool layernorm) {
   SCOPED_TRACE("A" + std::to_string(D) + "C" + std::to_string(P) + (layernorm ? " layernorm" : ""));
   point_task::Reward reward;
@@ -407,10 +413,10 @@ void check_ensemble_gradients(uint32_t D, uint32_t P, bool layernorm) {
   L.compute_gradients(batch);
   const AlignedFloats gc = L.critic_grad(), ga = L.actor_grad(), gu = LearnerProbe(L).mean_action_grad();
   const float eps = 1e-3f;
-  const double allowed = layernorm ? 0.10 : 0.0;
   auto check = [&](AlignedFloats &x, const AlignedFloats &g, const char *what, auto &&loss) {
     ASSERT_EQ(x.size(), g.size());
-    size_t off = 0;
+    const double l0 = loss();
+    size_t kinks = 0;
     for (size_t k = 0; k < x.size(); ++k) {
       const float keep = x[k];
       x[k] = keep + eps;
@@ -418,12 +424,16 @@ void check_ensemble_gradients(uint32_t D, uint32_t P, bool layernorm) {
       x[k] = keep - eps;
       const double lm = loss();
       x[k] = keep;
-      if (!close((lp - lm) / (2 * eps), g[k], 3e-3, 3e-2)) {
-        ++off;
-        if (!layernorm) ADD_FAILURE() << what << " " << k << ": " << (lp - lm) / (2 * eps) << " vs " << g[k];
+      const double right = (lp - l0) / eps, left = (l0 - lm) / eps, central = (lp - lm) / (2 * eps);
+      if (close(right, left, 3e-3, 3e-2)) {
+        EXPECT_TRUE(close(central, g[k], 3e-3, 3e-2)) << what << " " << k;
+      } else {
+        ++kinks;
+        EXPECT_TRUE(close(right, g[k], 3e-3, 3e-2) || close(left, g[k], 3e-3, 3e-2))
+            << what << " " << k << " (a kink within the step): " << g[k] << " vs one-sided " << left << ", " << right;
       }
     }
-    EXPECT_LE(double(off), allowed * x.size()) << what << ": " << off << " of " << x.size() << " differ";
+    EXPECT_LE(kinks, x.size() / 4) << what << ": kinks near most coordinates would leave the check weak";
   };
   check(L.critic_params(), gc, "critic param", [&] { return double(LearnerProbe(L).evaluate(batch).critic); });
   check(L.actor_params(), ga, "actor param", [&] { return double(LearnerProbe(L).evaluate(batch).actor); });
