@@ -500,10 +500,17 @@ TEST(Train, ProgressCsvColumnsRowsAndRunFolder) {
     EXPECT_EQ(t.rows[r][column(t, "train/episode")], std::to_string(6 * (r + 1)));  // 3 cycles x 2 episodes
     EXPECT_EQ(t.rows[r][column(t, "buffer/transitions")], std::to_string(6 * 12 * (r + 1)));
     EXPECT_EQ(t.rows[r][column(t, "stats/target_updates")], std::to_string(3 * (r + 1)));  // one per cycle
+    // The fraction of the 3 test episodes whose last step reached the goal. An episode that ends there earned 0
+    // at its last step and at least -11 in all; one that does not ends on -1: so the mean summed reward lies
+    // within -12 + success_rate and -(1 - success_rate).
     const double sr = std::stod(t.rows[r][column(t, "test/success_rate")]);
-    EXPECT_TRUE(sr >= 0 && sr <= 1);
+    const double successes = sr * 3;
+    EXPECT_NEAR(successes, std::round(successes), 1e-9) << "test/success_rate " << sr << " is not k/3";
+    EXPECT_GE(successes, -1e-9);
+    EXPECT_LE(successes, 3 + 1e-9);
     const double reward = std::stod(t.rows[r][column(t, "test/reward")]);
-    EXPECT_TRUE(reward >= -12 && reward <= 0) << reward;
+    EXPECT_GE(reward, -12 + sr - 1e-9) << "test/success_rate " << sr;
+    EXPECT_LE(reward, -(1 - sr) + 1e-9) << "test/success_rate " << sr;
     EXPECT_GT(std::stod(t.rows[r][column(t, "env/steps_per_s")]), 0);
     double phases = 0;  // the phases are parts of the epoch
     for (const char *phase : {"time/act_s", "time/env_s", "time/store_s", "time/train_s"}) {
