@@ -643,10 +643,17 @@ TEST(Explore, PickAndPlaceExplorationTouchesTheBox) {
   std::printf("PickAndPlace exploration, %d episodes: box moved > 1 cm in %d, lifted > 2 cm in %d; finger gap >= 6 cm "
               "in %.3f of steps\n",
               n, moved, lifted, double(wide) / double(steps));
-  // Measured 15/400 and 27/800 (GCC -O3); with the earlier accumulated grip command 31/400 and 67/800, with
-  // the upper-arm roll at 100 N m 77/800, and from the old start at z 0.58 38/800. Gymnasium's own model
+  // Moved: measured 15/400 and 27/800 (GCC -O3); with `grip_command: accumulated` 31/400 and 67/800, with the
+  // upper-arm roll at 100 N m (fetch_roll100.urdf) 77/800, from a start at z 0.58 38/800. Gymnasium's own model
   // (plugins/mujoco_fetch) under the same exploration: 44 of 800.
   EXPECT_GE(moved, n / 40) << moved << "/" << n;
+  // Lifted: only a grasp lifts the box, and random finger commands rarely make one (0/400 measured; 1-6/800
+  // with the accumulated command). A box that rises in more than 2 % of episodes is thrown up by contacts.
+  EXPECT_LE(lifted, moved);
+  EXPECT_LE(lifted, n / 50) << lifted << "/" << n;
+  // The relative finger command opens the fingers under this noise: a gap of 6 cm or more in 0.347 of the steps
+  // (an absolute command, opening 0.025 (a[3] + 1), gave 0.214).
+  EXPECT_GE(double(wide) / double(steps), 0.3);
 }
 
 TEST(Random, RarelySucceeds) {
