@@ -19,9 +19,9 @@
 namespace aacher::bullet_fetch {
 namespace {
 
-constexpr int kSubsteps = 20;       // per env step
-constexpr double kSubstep = 0.002;  // seconds
-constexpr double kDt = kSubsteps * kSubstep;
+constexpr int kSubstepsPerStep = 20;
+constexpr double kSubstepSeconds = 0.002;
+constexpr double kDt = kSubstepsPerStep * kSubstepSeconds;  // seconds per env step
 constexpr uint32_t kMaxSteps = 50;
 constexpr double kMaxDisplacement = 0.05;  // Gymnasium's pos_ctrl scale: metres per unit action
 // Gymnasium-Robotics puts the mocap on the gripper plus 0.05 a each step, and its soft weld then moves the gripper
@@ -126,7 +126,7 @@ class FetchEnv : public sdk::GoalEnv, public sdk::Renderable {
     spec.table_centre = task.table_centre;
     spec.table_half = task.table_half;
     spec.robot_base = base_;
-    spec.substep = kSubstep;
+    spec.substep = kSubstepSeconds;
     spec.lock_fingers = task.block_gripper;
     object_half_ = spec.object_half;
     object_half_height_ = spec.object_half.z();
@@ -215,7 +215,7 @@ class FetchEnv : public sdk::GoalEnv, public sdk::Renderable {
     for (int k = 0; k < 4; ++k) a[k] = std::isfinite(action[k]) ? std::clamp(double(action[k]), -1.0, 1.0) : 0.0;
 
     // relative: the commanded grip position is the gripper's plus what Gymnasium's gripper covers in a step.
-    // accumulated (before): it moves by 0.05 a from the last command, kept within 5 cm of the gripper (no
+    // accumulated: it moves by 0.05 a from the last command, kept within 5 cm of the gripper (no
     // wind-up while blocked). Either stays inside the region the arm can reach over the table.
     const Eigen::Vector3d grip = chain_.forward(scene_->arm_q(), base_, nullptr).translation();
     const Eigen::Vector3d move(a[0], a[1], a[2]);
@@ -229,13 +229,13 @@ class FetchEnv : public sdk::GoalEnv, public sdk::Renderable {
     grip_target_ = grip_target_.cwiseMax(kWorkspaceLow).cwiseMin(kWorkspaceHigh);
     const ArmVector q_new = solve_ik(chain_, base_, q_target_, grip_target_, gripper_down(), rest_q_, 8);
     const ArmVector qd = (q_new - q_target_) / kDt;
-    // Each finger's target is its opening now plus a[3] metres, as Gymnasium sets its finger position actuators
-    // (the scene clips the target to the joint's range): a[3] = 0 holds the fingers where they are.
+    // Each finger's target is its opening at the start of the step plus a[3] metres, as Gymnasium sets its finger
+    // position actuators (the scene clips the target to the joint's range): a[3] = 0 holds the fingers still.
     const Eigen::Vector2d finger =
         task_.block_gripper ? Eigen::Vector2d::Zero() : Eigen::Vector2d(scene_->finger_q().array() + a[3]);
-    for (int k = 1; k <= kSubsteps; ++k) {
+    for (int k = 1; k <= kSubstepsPerStep; ++k) {
       // Joint targets ramp over the step, so the arm moves smoothly instead of jumping.
-      scene_->set_targets(q_target_ + (double(k) / kSubsteps) * (q_new - q_target_), qd, finger);
+      scene_->set_targets(q_target_ + (double(k) / kSubstepsPerStep) * (q_new - q_target_), qd, finger);
       scene_->substep();
     }
     q_target_ = q_new;
@@ -319,15 +319,17 @@ const char *const kGripCommands[] = {"relative", "accumulated"};
 // floor besides, FetchSlide its puck's friction and the floor.
 const aacher_param *params(const Task &t) {
   static const aacher_param kFloor = sdk::param_bool(
-      "floor", true, "a floor at z = 0 catches an object that leaves the table (false: it falls on, as before)");
+      "floor", true,
+      "true: a floor at z = 0 (friction 1.0) catches an object that leaves the table; false: none, it falls on");
   static const aacher_param box[] = {
       sdk::param_string("reward_type", "sparse", kRewardTypes, 2,
                         "sparse: -(d > distance_threshold); dense: -d (d in metres)"),
       sdk::param_float("distance_threshold", 0.05, 1e-4, 1.0, "goal distance counted as success, metres"),
       sdk::param_string("urdf", AACHER_FETCH_URDF, nullptr, 0, "the Fetch-like arm description (URDF with meshes)"),
       sdk::param_string("grip_command", "relative", kGripCommands, 2,
-                        "relative: the grip target is the gripper + 0.62 x 0.05 a (so it moves as Gymnasium's does); "
-                        "accumulated: the target moves by 0.05 a (before)"),
+                        "relative: the grip target is the gripper's position + 0.62 x 0.05 m x a (so the gripper moves "
+                        "as Gymnasium's does); accumulated: the target moves by 0.05 m x a from the last target, "
+                        "within 5 cm of the gripper"),
       sdk::param_float("box_friction", 0.5, 0.1, 2.0, "the box-table friction coefficient (fingers-box stays 1.0)"),
       kFloor,
   };

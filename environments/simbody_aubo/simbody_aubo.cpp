@@ -195,10 +195,11 @@ const char *const kIntegrators[] = {"rk_merson", "semi_explicit_euler"};
       AUBO_REACH_TASK_PARAMS,                                                                                    \
       P::param_bool("collisions", true, "detect self and floor collisions; they truncate the episode"),           \
       P::param_bool("servo", true, "joint servos on; false leaves the arm to gravity (a test path)"),            \
-      P::param_bool("physics", true, "false: kinematic, q = target each step (the authors' NumPy env)"),        \
+      P::param_bool("physics", true, "true: Simbody dynamics; false: kinematic, q = target each step (authors' env)"), \
       P::param_int("max_steps", 50, 1, 100000, "steps per episode (truncated there)"),                           \
       P::param_float("control_period", 0.1, 1e-3, 1.0, "simulated time per step, s (why 0.1: README.md)"),       \
-      P::param_string("integrator", "rk_merson", kIntegrators, 2, "Simbody integrator"),                         \
+      P::param_string("integrator", "rk_merson", kIntegrators, 2,                                                \
+                      "rk_merson: error-controlled (accuracy); semi_explicit_euler: steps of fixed_step"),       \
       P::param_float("accuracy", 1e-3, 1e-10, 1e-1, "rk_merson relative accuracy"),                              \
       P::param_float("fixed_step", 0.002, 1e-5, 0.05, "semi_explicit_euler step, s")
 

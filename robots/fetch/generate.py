@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
-"""Writes the Fetch-like arm description: fetch.urdf, its earlier form fetch_roll100.urdf, and meshes/*.stl
-(binary STL).
+"""Writes the Fetch-like arm description: fetch.urdf, fetch_roll100.urdf (the same arm with the upper-arm roll
+limited to 100 N m), and meshes/*.stl (binary STL).
 
 Python 3 standard library only. The outputs are committed, so the build never runs this; rerun it after
 changing a number here:  python3 robots/fetch/generate.py
@@ -219,13 +219,13 @@ def main():
             "".join(links) + "".join(joints) + "</robot>\n")
     with open(os.path.join(HERE, "fetch.urdf"), "w") as f:
         f.write(urdf)
-    # The arm before the upper-arm roll went from 100 to 200 N m. The Fetch runs published before that change
-    # used it, and the sweeps that compare new runs with them name it (docs/results.md).
+    # The same arm with the upper-arm roll limited to 100 N m: the Fetch runs of docs/results.md made with that
+    # limit used it, and the sweeps that compare other runs with them name it.
     roll = '<limit effort="200" velocity="6.28"/>'
     assert urdf.count(roll) == 1
     with open(os.path.join(HERE, "fetch_roll100.urdf"), "w") as f:
         f.write(urdf.replace(roll, '<limit effort="100" velocity="6.28"/>').replace(
-            "Edit the script, not this file.", "The upper-arm roll at 100 N m, as before 2026-12-22."))
+            "Edit the script, not this file.", "The upper-arm roll at 100 N m."))
 
 
 if __name__ == "__main__":

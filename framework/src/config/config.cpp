@@ -212,8 +212,8 @@ void emit_plugin(YAML::Emitter &y, const ResolvedPlugin &p) {
   emit_settings(y, p.settings);
 }
 
-// The resolved config as YAML: every section, every default; `hardware:` only when given, so configs without it
-// resolve to the same text as before it existed.
+// The resolved config as YAML: every section, every default; `hardware:` only when given, so a config without it
+// resolves with no hardware section at all (not an empty or defaulted one).
 std::string resolved_yaml(const ResolvedConfig &c) {
   YAML::Emitter y;
   y << YAML::BeginMap;
