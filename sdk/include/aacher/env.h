@@ -119,7 +119,7 @@ typedef struct aacher_goal_env {
  * AACHER_INTERRUPT_EXTENSION, so the host can end a blocked call when it is told to stop (SIGINT, SIGTERM). */
 #define AACHER_INTERRUPT_EXTENSION "aacher.interrupt/1"
 typedef struct aacher_interrupt {
-  /* [any thread] The one call that may run while another call of the same instance runs: asks the instance to
+  /* [thread-safe] The one call that may run while another call of the same instance runs: asks the instance to
    * stop. A reset or step in progress returns soon with an error, and so does every later one; destroy() still
    * follows and brings any hardware to its controlled stop. Never blocks; never called during or after
    * destroy(). */
