@@ -7,9 +7,14 @@
 #ifndef AACHER_PLUGIN_HPP
 #define AACHER_PLUGIN_HPP
 
+#include <dlfcn.h>
+
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <functional>
 #include <memory>
 #include <stdexcept>
@@ -41,6 +46,36 @@ inline void log(aacher_log_level level, const std::string &source, const std::st
   const aacher_host *h = host();
   if (h && h->log) h->log(h, level, source.c_str(), message.c_str());
 }
+
+// The file of the loaded library (or program) whose code or data holds `address`, symlinks resolved; "" when
+// there is none. A plugin finds the data installed with it relative to this_library_file() below.
+inline std::string library_file(const void *address) {
+  Dl_info info{};
+  if (!address || dladdr(address, &info) == 0 || !info.dli_fname) return "";
+  std::string file = info.dli_fname;
+  // dladdr gives the name the library was opened by, and argv[0] for the program: a relative one (or a bare name
+  // found on PATH) no longer says where it is, so take the kernel's name of the mapping that holds the address.
+  if (file.empty() || file[0] != '/') {
+    file.clear();
+    std::ifstream maps("/proc/self/maps");
+    const auto a = reinterpret_cast<uintptr_t>(address);
+    for (std::string line; file.empty() && std::getline(maps, line);) {
+      unsigned long long lo = 0, hi = 0;
+      const size_t slash = line.find('/');
+      if (std::sscanf(line.c_str(), "%llx-%llx", &lo, &hi) == 2 && lo <= a && a < hi && slash != std::string::npos)
+        file = line.substr(slash);
+    }
+  }
+  std::error_code ec;
+  const std::filesystem::path real = std::filesystem::canonical(file, ec);
+  return ec ? std::string() : real.string();
+}
+
+namespace {
+// The file of the library that calls it (a plugin's own .so): this function has internal linkage, so every
+// library that includes this header holds its own copy and dladdr finds that library.
+inline std::string this_library_file() { return library_file(reinterpret_cast<const void *>(&this_library_file)); }
+}  // namespace
 
 // Read-only view of the resolved settings passed to create().
 class Settings {
