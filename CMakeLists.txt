@@ -36,6 +36,19 @@ if(AACHER_SANITIZE)
   endif()
 endif()
 
+# The installed layout (GNU), relative to the prefix. The host and the plugins find each other and their data from
+# their own files through these, so an installed tree works wherever it is installed.
+include(GNUInstallDirs)
+set(AACHER_INSTALL_PLUGINDIR ${CMAKE_INSTALL_LIBDIR}/aacher/plugins)
+set(AACHER_INSTALL_DATADIR ${CMAKE_INSTALL_DATADIR}/aacher)
+set(AACHER_INSTALL_PYTHONDIR lib/python3/dist-packages CACHE STRING "the Python package's folder, relative to the prefix")
+foreach(dir CMAKE_INSTALL_BINDIR CMAKE_INSTALL_LIBDIR CMAKE_INSTALL_DATADIR AACHER_INSTALL_PYTHONDIR)
+  if(IS_ABSOLUTE "${${dir}}")
+    message(FATAL_ERROR "${dir} is '${${dir}}': it must be relative to the prefix (the installed tree finds its "
+                        "files relative to its own)")
+  endif()
+endforeach()
+
 # Every plugin the project builds lands here; the host scans this folder.
 set(AACHER_PLUGIN_DIR ${CMAKE_BINARY_DIR}/plugins)
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${AACHER_PLUGIN_DIR})

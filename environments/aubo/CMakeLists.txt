@@ -6,12 +6,12 @@ add_library(aubo_reach INTERFACE)
 target_include_directories(aubo_reach INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(aubo_reach INTERFACE aacher_sdk)
 
-set(AACHER_AUBO_URDF ${AACHER_ROBOTS_DIR}/aubo_i5/aubo_i5.urdf CACHE INTERNAL "default AUBO-i5 URDF")
+# The description in the source tree, for the tests (the plugins find theirs with default_urdf()).
+set(AACHER_AUBO_URDF ${AACHER_ROBOTS_DIR}/aubo_i5/aubo_i5.urdf CACHE INTERNAL "the AUBO-i5 URDF of the source tree")
 add_library(aubo_capsules STATIC capsules.cpp)
 set_target_properties(aubo_capsules PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_include_directories(aubo_capsules PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(aubo_capsules PUBLIC aacher::robots)
-target_compile_definitions(aubo_capsules PUBLIC AACHER_AUBO_URDF="${AACHER_AUBO_URDF}")  # kDefaultUrdf
+target_link_libraries(aubo_capsules PUBLIC aacher::robots PRIVATE aacher_sdk)
 
 find_package(Simbody REQUIRED CONFIG)
 add_library(aubo_sim STATIC aubo_sim.cpp)

@@ -6,7 +6,18 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "aacher/plugin.hpp"
+#include "aacher/robots/data_dir.hpp"
+
 namespace aacher::aubo {
+
+const char *default_urdf() {
+  static const std::string path = robots::data_dir(sdk::this_library_file()) + "/robots/aubo_i5/aubo_i5.urdf";
+  return path.c_str();
+}
+
+std::string urdf_file(const std::string &setting) { return robots::data_file(setting, sdk::this_library_file()); }
+
 namespace {
 
 Capsule covering_capsule(const std::vector<Eigen::Vector3d> &points) {

@@ -13,11 +13,12 @@
 
 namespace aacher::aubo {
 
-#ifndef AACHER_AUBO_URDF
-#error "AACHER_AUBO_URDF (the default path of aubo_i5.urdf) must be defined by the build (target aubo_capsules)"
-#endif
-// The robot description the plugins and the emulator load unless told otherwise.
-inline const char *const kDefaultUrdf = AACHER_AUBO_URDF;
+// The robot description the plugins and the emulator load unless told otherwise: the one installed with the
+// plugin or program that holds this code (in a build tree: the source tree's).
+const char *default_urdf();
+// The file a `urdf` setting names: a relative path from the working directory, else from the installed data
+// folder (robots::data_file).
+std::string urdf_file(const std::string &setting);
 
 // The six joints of the arm, in the controller's order (arm joint index 0..5).
 inline constexpr int kArmJoints = 6;

@@ -147,7 +147,7 @@ Config read_config(const P::Settings &s, bool fixed_goal) {
   c.max_lead = s.get_float("max_lead_rad");
   c.dry_run = s.get_bool("dry_run");
   c.collisions = s.get_bool("collisions");
-  c.urdf = s.get_string("urdf");
+  c.urdf = aacher::aubo::urdf_file(s.get_string("urdf"));
   c.max_u = s.get_float("max_u");
   c.max_steps = static_cast<uint32_t>(s.get_int("max_steps"));
   c.reward = aacher::aubo_reach::make_reward(s);
@@ -505,7 +505,7 @@ const double kHome[kDriven] = {0, 0, 0, 0};
       P::param_int("state_port", -1, -1, 65535, "the emulator's state stream port for the watchdog; -1: none"),     \
       P::param_float("watchdog_s", 0.1, 0.005, 10.0, "with a state stream: no motion when its last sample is older"), \
       P::param_bool("collisions", true, "refuse goals, starts and set-points the capsule model finds in collision"), \
-      P::param_string("urdf", aacher::aubo::kDefaultUrdf, nullptr, 0, "AUBO-i5 URDF for the collision model"),               \
+      P::param_string("urdf", aacher::aubo::default_urdf(), nullptr, 0, "AUBO-i5 URDF for the collision model"),             \
       P::param_list("lower", kLower, kDriven, -3.05, 3.05, "lower joint limits of the driven joints, rad"),         \
       P::param_list("upper", kUpper, kDriven, -3.05, 3.05, "upper joint limits of the driven joints, rad"),         \
       P::param_list("driven_joints", kDrivenJoints, kDriven, 0, 5, "arm joint index (0..5) of each task joint"),   \

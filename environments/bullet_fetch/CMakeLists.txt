@@ -4,5 +4,3 @@ find_package(Bullet REQUIRED)  # CMake's FindBullet: BULLET_INCLUDE_DIRS, BULLET
 aacher_add_plugin(bullet_fetch bullet_fetch.cpp fetch_sim.cpp)
 target_include_directories(bullet_fetch SYSTEM PRIVATE ${BULLET_INCLUDE_DIRS})
 target_link_libraries(bullet_fetch PRIVATE aacher::robots ${BULLET_LIBRARIES} Eigen3::Eigen)
-# The default `urdf` setting: the description in the source tree.
-target_compile_definitions(bullet_fetch PRIVATE AACHER_FETCH_URDF="${AACHER_ROBOTS_DIR}/fetch/fetch.urdf")

@@ -8,12 +8,9 @@
 
 #include "aacher/plugin.hpp"
 #include "aacher/render.hpp"
+#include "aacher/robots/data_dir.hpp"
 #include "aacher/robots/render.hpp"
 #include "fetch_sim.hpp"
-
-#ifndef AACHER_FETCH_URDF
-#error "AACHER_FETCH_URDF (the default robots/fetch/fetch.urdf path) must be defined by the build"
-#endif
 
 namespace aacher::bullet_fetch {
 namespace {
@@ -126,7 +123,7 @@ class FetchEnv : public sdk::GoalEnv, public sdk::Renderable {
         spaces_(task.has_object ? 25 : 10, 3, 4, 1.0f, kMaxSteps),
         reward_(3, s.get_string("reward_type") == "dense", s.get_float("distance_threshold")) {
     accumulated_ = s.get_string("grip_command") == "accumulated";
-    const std::string urdf = s.get_string("urdf");
+    const std::string urdf = robots::data_file(s.get_string("urdf"), sdk::this_library_file());
     try {
       model_ = robots::load_urdf(urdf);
     } catch (const robots::LoadError &e) {
@@ -360,6 +357,12 @@ class FetchEnv : public sdk::GoalEnv, public sdk::Renderable {
 const char *const kRewardTypes[] = {"sparse", "dense"};
 const char *const kGripCommands[] = {"relative", "accumulated"};
 
+// The default `urdf`: the description installed with this plugin (a build tree's: the source tree's).
+const char *default_urdf() {
+  static const std::string path = robots::data_dir(sdk::this_library_file()) + "/robots/fetch/fetch.urdf";
+  return path.c_str();
+}
+
 // The settings of every task: Reach takes the first four, Push and PickAndPlace their box's friction and the
 // floor besides, FetchSlide its puck's friction and the floor.
 const aacher_param *params(const Task &t) {
@@ -369,7 +372,9 @@ const aacher_param *params(const Task &t) {
       sdk::param_string("reward_type", "sparse", kRewardTypes, 2,
                         "sparse: -(d > distance_threshold); dense: -d (d in metres)"),
       sdk::param_float("distance_threshold", 0.05, 1e-4, 1.0, "goal distance counted as success, metres"),
-      sdk::param_string("urdf", AACHER_FETCH_URDF, nullptr, 0, "the Fetch-like arm description (URDF with meshes)"),
+      sdk::param_string("urdf", default_urdf(), nullptr, 0,
+                        "the Fetch-like arm description (URDF with meshes); a relative path is looked up in the "
+                        "working directory, then in the data folder (share/aacher)"),
       sdk::param_string("grip_command", "relative", kGripCommands, 2,
                         "relative: the grip target is the gripper + 0.62 x 0.05 a (so it moves as Gymnasium's does); "
                         "accumulated: the target moves by 0.05 a (before)"),

@@ -43,7 +43,7 @@ class AuboReach : public aacher::sdk::GoalEnv, public aacher::sdk::Renderable {
         spaces_(s.get_float("max_u"), static_cast<uint32_t>(s.get_int("max_steps"))),
         reward_(aacher::aubo_reach::make_reward(s)) {
     aacher::aubo::SimOptions o;
-    o.urdf = s.get_string("urdf");
+    o.urdf = aacher::aubo::urdf_file(s.get_string("urdf"));
     o.period = s.get_float("control_period");
     o.integrator = s.get_string("integrator");
     o.accuracy = s.get_float("accuracy");
@@ -191,7 +191,7 @@ const char *const kIntegrators[] = {"rk_merson", "semi_explicit_euler"};
 
 // Settings shared by both ids; AuboReachFixed adds `goal`.
 #define AUBO_COMMON_PARAMS                                                                                       \
-  P::param_string("urdf", aacher::aubo::kDefaultUrdf, nullptr, 0, "path of the AUBO-i5 URDF"),                            \
+  P::param_string("urdf", aacher::aubo::default_urdf(), nullptr, 0, "path of the AUBO-i5 URDF"),                          \
       AUBO_REACH_TASK_PARAMS,                                                                                    \
       P::param_bool("collisions", true, "detect self and floor collisions; they truncate the episode"),           \
       P::param_bool("servo", true, "joint servos on; false leaves the arm to gravity (a test path)"),            \

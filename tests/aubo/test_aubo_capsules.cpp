@@ -14,9 +14,9 @@ using aacher::aubo::AuboSim;
 
 TEST(Capsules, TheArmModelIsTheSimbodyModel) {
   aacher::aubo::SimOptions o;
-  o.urdf = aacher::aubo::kDefaultUrdf;
+  o.urdf = aacher::aubo::default_urdf();
   const AuboSim sim(o);
-  const ArmCollisions arm(aacher::aubo::kDefaultUrdf, {0, 1, 2, 3});
+  const ArmCollisions arm(aacher::aubo::default_urdf(), {0, 1, 2, 3});
   EXPECT_EQ(arm.capsules().capsules().size(), sim.capsules().size());
   EXPECT_EQ(arm.capsules().checked_pairs(), sim.checked_pairs());
   EXPECT_TRUE(arm.capsules().home_overlaps().empty());
@@ -36,7 +36,7 @@ TEST(Capsules, TheArmModelIsTheSimbodyModel) {
 }
 
 TEST(Capsules, HeldWristJointsMoveTheirCapsules) {
-  const ArmCollisions arm(aacher::aubo::kDefaultUrdf, {0, 1, 2, 3});
+  const ArmCollisions arm(aacher::aubo::default_urdf(), {0, 1, 2, 3});
   // Forearm folded down with the wrist pointing at the floor: free with wrist2 at 0, not with the wrist turned
   // so that wrist3 hangs lower, or the other way round; at least the verdict depends on the held joints.
   bool differs = false;
@@ -48,7 +48,7 @@ TEST(Capsules, HeldWristJointsMoveTheirCapsules) {
 
 TEST(Capsules, BadModelsAreRefusedWithTheName) {
   EXPECT_THROW(ArmCollisions("/nonexistent/aubo.urdf", {0, 1, 2, 3}), std::exception);
-  EXPECT_THROW(ArmCollisions(aacher::aubo::kDefaultUrdf, {0, 1, 2, 7}), std::invalid_argument);
+  EXPECT_THROW(ArmCollisions(aacher::aubo::default_urdf(), {0, 1, 2, 7}), std::invalid_argument);
 }
 
 }  // namespace

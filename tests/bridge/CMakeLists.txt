@@ -9,7 +9,8 @@ if(TARGET aubo_bridge AND TARGET aubo_emulator)
   # SLACK_SCALE: the sanitizers slow every call, so the timing bounds' slack is three times as large there.
   target_compile_definitions(test_bridge PRIVATE BRIDGE_PLUGIN="$<TARGET_FILE:aubo_bridge>"
                                                  AUBO_EMULATOR="$<TARGET_FILE:aubo_emulator>"
-                                                 SLACK_SCALE=$<IF:$<BOOL:${AACHER_SANITIZE}>,3,1>)
+                                                 SLACK_SCALE=$<IF:$<BOOL:${AACHER_SANITIZE}>,3,1>
+                                                 AACHER_AUBO_URDF="${AACHER_AUBO_URDF}")
   add_dependencies(test_bridge aubo_bridge aubo_emulator)
   gtest_discover_tests(test_bridge TEST_PREFIX "bridge." DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)
 

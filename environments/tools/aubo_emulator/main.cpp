@@ -30,7 +30,7 @@ volatile std::sig_atomic_t g_stop = 0;
 struct Options {
   int port = 0, state_port = -1, state_interval_ms = 10;
   double period = 0.1;
-  std::string urdf = aacher::aubo::kDefaultUrdf, log_path, robot_name = "rob1";
+  std::string urdf = aacher::aubo::default_urdf(), log_path, robot_name = "rob1";
   bool collisions = true;
   std::vector<std::pair<std::string, int>> faults;
 };
