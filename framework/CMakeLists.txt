@@ -12,6 +12,7 @@ set(AACHER_HOST_SOURCES
   src/common/suggest.cpp
   src/common/text.cpp
   src/common/programs.cpp
+  src/common/layout.cpp
   src/plugins/plugin_host.cpp
   src/plugins/plugins_json.cpp
   src/plugins/schema.cpp
@@ -48,8 +49,14 @@ add_library(aacher_host STATIC ${AACHER_HOST_SOURCES})
 target_include_directories(aacher_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(aacher_host PUBLIC aacher_sdk yaml-cpp nlohmann_json::nlohmann_json CLI11::CLI11
                       spdlog::spdlog fmt::fmt ${CMAKE_DL_LIBS} Threads::Threads)
-target_compile_definitions(aacher_host PUBLIC
-  AACHER_VERSION="${PROJECT_VERSION}"
+target_compile_definitions(aacher_host PUBLIC AACHER_VERSION="${PROJECT_VERSION}")
+# common/layout.cpp: the installed layout relative to the prefix, and where a build tree keeps its plugins and data.
+target_compile_definitions(aacher_host PRIVATE
+  AACHER_INSTALL_BINDIR="${CMAKE_INSTALL_BINDIR}"
+  AACHER_INSTALL_PYTHONDIR="${AACHER_INSTALL_PYTHONDIR}"
+  AACHER_INSTALL_PLUGINDIR="${AACHER_INSTALL_PLUGINDIR}"
+  AACHER_INSTALL_DATADIR="${AACHER_INSTALL_DATADIR}"
+  AACHER_INSTALL_MPI_LIBRARY="${CMAKE_INSTALL_LIBDIR}/aacher/libaacher_mpi.so"
   AACHER_BUILD_PLUGIN_DIR="${AACHER_PLUGIN_DIR}"
   AACHER_SOURCE_PLUGIN_DIR="${PROJECT_SOURCE_DIR}/plugins"
   AACHER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -3,13 +3,11 @@
 #include <dlfcn.h>
 
 #include <cstdlib>
-#include <filesystem>
 #include <stdexcept>
 
+#include "common/layout.hpp"
 #include "common/log.hpp"
 #include "plugins/plugin_host.hpp"
-
-namespace fs = std::filesystem;
 
 namespace aacher::host {
 
@@ -23,10 +21,7 @@ std::string mpi_launch_reason(bool forced) {
 
 std::string mpi_library_path() {
   if (const char *p = std::getenv("AACHER_MPI_LIBRARY"); p && *p) return p;
-  std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  const fs::path bin = ec ? fs::current_path(ec) : exe.parent_path();
-  return (bin.parent_path() / "lib" / "libaacher_mpi.so").lexically_normal().string();
+  return layout().mpi_library;
 }
 
 MpiSession::MpiSession(const std::string &library, const std::string &reason) {

@@ -13,7 +13,8 @@ namespace aacher::host {
 // "" when it should not (no launcher variables and not forced).
 std::string mpi_launch_reason(bool forced);
 
-// The library to load: $AACHER_MPI_LIBRARY when set, else <folder of the aacher binary>/../lib/libaacher_mpi.so.
+// The library to load: $AACHER_MPI_LIBRARY when set, else layout().mpi_library (an installed tree's
+// lib/aacher/libaacher_mpi.so, a build tree's <folder of the aacher binary>/../lib/libaacher_mpi.so).
 std::string mpi_library_path();
 
 class MpiSession {

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <memory>
 
+#include "common/layout.hpp"
 #include "config/config.hpp"
 #include "plugins/plugin_host.hpp"
 
@@ -164,6 +165,32 @@ TEST(PluginHost, PluginPathEnvironmentComesFirst) {
   const DescriptorRef *r = ph.find("TestGoal");
   ASSERT_NE(r, nullptr);
   EXPECT_THAT(r->library->path, HasSubstr("copied_good.so"));
+}
+
+// An installed tree is found from the host's own file, the aacher program or the Python extension, wherever the
+// prefix is; a host file anywhere else (this test program in <build>/bin) is a build tree.
+TEST(Layout, FindsAnInstalledTreeFromTheHostFile) {
+  const fs::path prefix = fs::path(FW_TMP_DIR) / "layout" / "opt" / "aacher";
+  fs::remove_all(prefix.parent_path());
+  const fs::path plugins = prefix / FW_INSTALL_PLUGINDIR;
+  fs::create_directories(plugins);
+  for (const fs::path &host : {prefix / FW_INSTALL_BINDIR / "aacher",
+                              prefix / FW_INSTALL_PYTHONDIR / "aacher" / "_aacher.cpython-311-x86_64-linux-gnu.so"}) {
+    const Layout l = layout_of(host.string());
+    EXPECT_EQ(l.prefix, prefix.string()) << host;
+    EXPECT_EQ(l.plugin_dirs, std::vector<std::string>{plugins.string()});
+    EXPECT_EQ(l.data_dir, (prefix / FW_INSTALL_DATADIR).string());
+    EXPECT_EQ(l.mpi_library, (prefix / FW_INSTALL_LIBDIR / "aacher" / "libaacher_mpi.so").string());
+  }
+  // Without its plugins folder a bin/ is not an installed tree (a build tree's bin/ is beside plugins/).
+  fs::remove_all(plugins);
+  const Layout build = layout_of((prefix / FW_INSTALL_BINDIR / "aacher").string());
+  EXPECT_EQ(build.prefix, "");
+  EXPECT_EQ(build.plugin_dirs, (std::vector<std::string>{AACHER_BUILD_PLUGIN_DIR, AACHER_SOURCE_PLUGIN_DIR}));
+  EXPECT_EQ(build.mpi_library, (prefix / "lib" / "libaacher_mpi.so").string());
+  // This test program is in the build tree.
+  EXPECT_EQ(layout().prefix, "");
+  EXPECT_EQ(layout().plugin_dirs, build.plugin_dirs);
 }
 
 TEST(PluginHost, CheckDescriptorCatchesEachFault) {

@@ -8,5 +8,6 @@ target_link_libraries(test_sweep PRIVATE aacher_host GTest::gtest_main)
 target_compile_definitions(test_sweep PRIVATE
   SWEEP_FAKE_AACHER="${CMAKE_CURRENT_BINARY_DIR}/fake_aacher.sh"
   AACHER_BINARY="$<TARGET_FILE:aacher>"
-  AACHER_PLUGINS="${AACHER_PLUGIN_DIR}")
+  AACHER_PLUGINS="${AACHER_PLUGIN_DIR}"
+  AACHER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(test_sweep TEST_PREFIX "sweep." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)

@@ -6,9 +6,10 @@
     obs, info = env.reset(seed=1)
     obs, reward, terminated, truncated, info = env.step(agent.act(obs))
 
-Plugins are found as `aacher` finds them (AACHER_PLUGIN_PATH, then the build's and the source tree's plugin
-folders), once per process. Bad settings raise ConfigError (a ValueError) with the CLI's message; a plugin's
-failure raises RuntimeError. `aacher.gym.register()` registers every env id with Gymnasium when it is installed.
+Plugins are found as `aacher` finds them (AACHER_PLUGIN_PATH, then an installed tree's lib/aacher/plugins, found
+from this package's extension, or the build tree's plugin folders), once per process. Bad settings raise
+ConfigError (a ValueError) with the CLI's message; a plugin's failure raises RuntimeError. `aacher.gym.register()`
+registers with Gymnasium, when it is installed, every env id that makes with no arguments.
 """
 
 from aacher._aacher import ConfigError, __version__, eval_seeds

@@ -9,6 +9,7 @@
 #include "cli/plugins_command.hpp"
 #include "cli/run_commands.hpp"
 #include "common/config_error.hpp"
+#include "common/layout.hpp"
 #include "common/log.hpp"
 #include "sweep/report.hpp"
 #include "sweep/sweep.hpp"
@@ -45,9 +46,10 @@ void add_global_options(CLI::App &app, Cli &c) {
   app.failure_message([](const CLI::App *, const CLI::Error &e) {
     return std::string("aacher: error: ") + e.what() + " (see --help)\n";
   });
-  app.footer("Plugins are searched in AACHER_PLUGIN_PATH (colon-separated folders or files), then " AACHER_BUILD_PLUGIN_DIR
-             " and " AACHER_SOURCE_PLUGIN_DIR ".\nExit status: 0 success, 1 runtime failure or failed check, 2 usage or "
-             "config error.");
+  std::string dirs;
+  for (const std::string &d : layout().plugin_dirs) dirs += (dirs.empty() ? "" : " and ") + d;
+  app.footer("Plugins are searched in AACHER_PLUGIN_PATH (colon-separated folders or files), then " + dirs +
+             ".\nExit status: 0 success, 1 runtime failure or failed check, 2 usage or config error.");
 }
 
 void add_plugin_commands(CLI::App &app, Cli &c) {

@@ -14,6 +14,7 @@
 
 #include <fmt/format.h>
 
+#include "common/layout.hpp"
 #include "common/log.hpp"
 
 namespace fs = std::filesystem;
@@ -41,8 +42,7 @@ std::vector<std::string> default_search_path() {
       start = colon + 1;
     }
   }
-  out.push_back(AACHER_BUILD_PLUGIN_DIR);
-  out.push_back(AACHER_SOURCE_PLUGIN_DIR);
+  for (const std::string &dir : layout().plugin_dirs) out.push_back(dir);
   return out;
 }
 

@@ -32,8 +32,9 @@ struct DescriptorRef {
   const Library *library = nullptr;
 };
 
-// The places scanned, in order: each entry of AACHER_PLUGIN_PATH (colon-separated folders or files), the build's
-// plugin folder, the source tree's top-level plugins/ folder.
+// The places scanned, in order: each entry of AACHER_PLUGIN_PATH (colon-separated folders or files), then the
+// plugin folders of layout(): an installed tree's lib/aacher/plugins, or a build tree's plugins folder and the
+// source tree's top-level plugins/ folder.
 std::vector<std::string> default_search_path();
 // The *.so files of `search` (folders non-recursive, sorted by name within a folder; files as given), without
 // missing entries, deduplicated by real path, in search order.

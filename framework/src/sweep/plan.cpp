@@ -7,6 +7,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "common/config_error.hpp"
+#include "common/layout.hpp"
 #include "common/suggest.hpp"
 #include "run/checkpoint.hpp"
 #include "run/progress.hpp"
@@ -74,7 +75,8 @@ bool valid_setting_name(const std::string &s) {
   return true;
 }
 
-// A file named in the sweep file: relative to the sweep file's folder, then to the source tree.
+// A file named in the sweep file: relative to the sweep file's folder, then to the data folder (an installed
+// tree's share/aacher, a build tree's source tree: both hold configs/).
 std::string resolve_file(const std::string &file, const YAML::Node &node, const std::string &field,
                          const char *what) {
   if (!node.IsScalar() || node.Scalar().empty())
@@ -85,9 +87,7 @@ std::string resolve_file(const std::string &file, const YAML::Node &node, const 
     tried.push_back(p);
   } else {
     tried.push_back(fs::absolute(file).parent_path() / p);
-#ifdef AACHER_SOURCE_DIR
-    tried.push_back(fs::path(AACHER_SOURCE_DIR) / p);
-#endif
+    tried.push_back(fs::path(layout().data_dir) / p);
   }
   for (const fs::path &t : tried)
     if (fs::is_regular_file(t)) return fs::weakly_canonical(t).string();
