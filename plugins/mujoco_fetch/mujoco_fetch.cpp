@@ -1,12 +1,14 @@
 // Gymnasium-Robotics' Fetch tasks on their own MuJoCo models, stepped as its fetch_env.py (MujocoFetchEnv) steps
 // them: a reference to hold the Bullet tasks against, behind the same env ABI, built against the SDK alone.
 // The models are not part of this project: the `assets` setting names the folder holding Gymnasium-Robotics'
-// reach.xml, push.xml, slide.xml and pick_and_place.xml (gymnasium_robotics/envs/assets/fetch).
+// reach.xml, push.xml, slide.xml and pick_and_place.xml (gymnasium_robotics/envs/assets/fetch); its default is
+// $AACHER_GYMNASIUM_FETCH.
 #include <mujoco/mujoco.h>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <mutex>
 #include <random>
@@ -59,7 +61,7 @@ class Env : public sdk::GoalEnv {
     if (assets.empty())
       throw sdk::Error(AACHER_INVALID_ARGUMENT,
                        "setting 'assets' is empty: name the folder with Gymnasium-Robotics' Fetch models "
-                       "(gymnasium_robotics/envs/assets/fetch)");
+                       "(gymnasium_robotics/envs/assets/fetch), or set AACHER_GYMNASIUM_FETCH to it");
     path_ = assets + "/" + task.xml;
     load();
     setup();
@@ -258,10 +260,20 @@ class Env : public sdk::GoalEnv {
 
 const char *const kRewardTypes[] = {"sparse", "dense"};
 
+// The default `assets`: $AACHER_GYMNASIUM_FETCH when the plugin is loaded, else "" (every instance refused).
+const char *default_assets() {
+  static const std::string folder = [] {
+    const char *env = std::getenv("AACHER_GYMNASIUM_FETCH");
+    return std::string(env ? env : "");
+  }();
+  return folder.c_str();
+}
+
 const aacher_param *params() {
   static const aacher_param p[] = {
-      sdk::param_string("assets", "", nullptr, 0,
-                        "the folder with Gymnasium-Robotics' Fetch models (gymnasium_robotics/envs/assets/fetch)"),
+      sdk::param_string("assets", default_assets(), nullptr, 0,
+                        "the folder with Gymnasium-Robotics' Fetch models (gymnasium_robotics/envs/assets/fetch); "
+                        "default: $AACHER_GYMNASIUM_FETCH"),
       sdk::param_string("reward_type", "sparse", kRewardTypes, 2,
                         "sparse: -(d > distance_threshold); dense: -d (d in metres)"),
       sdk::param_float("distance_threshold", 0.05, 1e-4, 1.0, "goal distance counted as success, metres"),

@@ -4,6 +4,7 @@ command and the held-closed fingers, a scripted grasp that lifts the box, seedin
 
 import os
 import shutil
+import subprocess
 import sys
 import tempfile
 import unittest
@@ -136,7 +137,7 @@ class MujocoFetch(unittest.TestCase):
         np.testing.assert_array_equal(runs[0], runs[1])
 
     def test_errors_name_the_setting_and_the_file(self):
-        with self.assertRaisesRegex(RuntimeError, "setting 'assets' is empty"):
+        with self.assertRaisesRegex(RuntimeError, "setting 'assets' is empty: .* or set AACHER_GYMNASIUM_FETCH"):
             aacher.make("MujocoFetchPush")
         with self.assertRaisesRegex(RuntimeError, "/nonexistent/push.xml"):
             aacher.make("MujocoFetchPush", assets="/nonexistent")
@@ -146,6 +147,16 @@ class MujocoFetch(unittest.TestCase):
             standin_folder(folder, text)
             with self.assertRaisesRegex(RuntimeError, r"push.xml: the model has no 'robot0:grip'"):
                 aacher.make("MujocoFetchPush", assets=folder)
+
+    def test_assets_default_is_the_environment_variable(self):
+        # Read when the plugin is loaded: a fresh process.
+        code = ("import aacher; env = aacher.make('MujocoFetchPush'); env.reset(seed=1); "
+                "print(env.settings['assets']); print([d for d in aacher.plugins() if d['id'] == 'MujocoFetchPush']"
+                "[0]['params'][0]['default'])")
+        out = subprocess.run([sys.executable, "-c", code], env=dict(os.environ, AACHER_GYMNASIUM_FETCH=self.assets),
+                             capture_output=True, text=True)
+        self.assertEqual(out.returncode, 0, out.stderr)
+        self.assertEqual(out.stdout.split(), [self.assets, self.assets])
 
 
 if __name__ == "__main__":
