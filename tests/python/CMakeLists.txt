@@ -5,7 +5,7 @@ if(NOT TARGET aacher_python)
   set_tests_properties(python.module PROPERTIES SKIP_RETURN_CODE 77)
   return()
 endif()
-foreach(name goal_env errors agent_loop checkpoint_eval threads gym pick_and_place_lift slide_outcomes
+foreach(name goal_env errors agent_loop checkpoint_eval threads gym gym_ids pick_and_place_lift slide_outcomes
              grasp_under_noise fetch_arm_response obs_stats)
   add_test(NAME python.${name} COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_${name}.py -v)
   set_tests_properties(python.${name} PROPERTIES
