@@ -37,7 +37,7 @@ if(AACHER_SANITIZE)
 endif()
 
 # The installed layout (GNU), relative to the prefix. The host and the plugins find each other and their data from
-# their own files through these, so an installed tree works wherever it is installed.
+# their own files through these, so an installed tree works wherever it is installed (cmake/install.cmake).
 include(GNUInstallDirs)
 set(AACHER_INSTALL_PLUGINDIR ${CMAKE_INSTALL_LIBDIR}/aacher/plugins)
 set(AACHER_INSTALL_DATADIR ${CMAKE_INSTALL_DATADIR}/aacher)
@@ -63,6 +63,7 @@ add_subdirectory(agents)
 add_subdirectory(environments)
 add_subdirectory(framework)
 add_subdirectory(plugins ${CMAKE_BINARY_DIR}/plugin-projects)  # keep <build>/plugins for the .so files alone
+include(cmake/install.cmake)
 if(AACHER_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

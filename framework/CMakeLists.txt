@@ -64,6 +64,7 @@ target_compile_definitions(aacher_host PRIVATE
 add_executable(aacher src/cli/main.cpp src/cli/plugins_command.cpp src/cli/run_commands.cpp)
 target_link_libraries(aacher PRIVATE aacher_host)
 set_target_properties(aacher PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+install(TARGETS aacher RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
 
 add_subdirectory(mpi)
 add_subdirectory(python)

@@ -2,7 +2,8 @@
 # The sanitizer check, which .ci/run runs after the README's test command: a clang tree (default build-san/) with
 # AddressSanitizer and UBSan and the libFuzzer targets (-DAACHER_FUZZ=ON), then its tests: the unit and conformance
 # tests, the plugin, bridge, MPI and CLI checks, and a fixed-length pass of each fuzz target (tests/fuzz/README.md).
-# Left to the Release tree: the `slow` tests and the learning, Slurm and video-encoding runs. Any report fails.
+# Left to the Release tree: the `slow` tests, the learning, Slurm and video-encoding runs, and the `install` test
+# (packaging: it would install and package the sanitizer build). Any report fails.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 tree=${1:-build-san}
@@ -21,4 +22,4 @@ export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1}
 # caught signal 11", no leak report). Not intercepting __tls_get_addr avoids that; glibc's own heap pointers keep
 # those blocks reachable, so the leak check still sees what they hold.
 export ASAN_OPTIONS=intercept_tls_get_addr=0${ASAN_OPTIONS:+:$ASAN_OPTIONS}
-ctest --test-dir "$tree" --output-on-failure -j2 -LE slow -E '^(learning|slurm)[.]|[.]RenderCommand[.]'
+ctest --test-dir "$tree" --output-on-failure -j2 -LE '^(slow|install)$' -E '^(learning|slurm)[.]|[.]RenderCommand[.]'

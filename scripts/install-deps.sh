@@ -12,6 +12,7 @@ pkgs=(
   ffmpeg  # aacher render: encodes the frames as GIF or MP4
   clang-14 libclang-rt-14-dev  # the libFuzzer targets of tests/fuzz
   libmujoco-dev  # plugins/mujoco_fetch: Gymnasium-Robotics' own Fetch models, the reference for the Bullet tasks
+  dpkg-dev file  # cpack -G DEB: dpkg-shlibdeps names the .deb's dependencies, CPack finds the ELF files with file
 )
 missing=()
 for p in "${pkgs[@]}"; do

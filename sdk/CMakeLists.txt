@@ -27,4 +27,4 @@ install(FILES
   cmake/AacherSDKFunctions.cmake
   cmake/plugin.map
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/AacherSDK COMPONENT sdk)
-install(FILES ABI.md DESTINATION ${CMAKE_INSTALL_DOCDIR} COMPONENT sdk)
+install(FILES ABI.md DESTINATION ${CMAKE_INSTALL_DOCDIR}/sdk COMPONENT sdk)

@@ -1,7 +1,8 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 # One folder per area; each owns its CMakeLists.txt.
-foreach(area sdk framework experiment agents robots fetch aubo bridge learning bench sweep mpi slurm python render mujoco fuzz)
+foreach(area sdk framework experiment agents robots fetch aubo bridge learning bench sweep mpi slurm python render mujoco
+             install fuzz)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt)
     add_subdirectory(${area})
   endif()

@@ -31,6 +31,17 @@ pybind11_add_module(aacher_python NO_EXTRAS module.cpp convert.cpp)
 target_link_libraries(aacher_python PRIVATE aacher_host)
 # Not in <build>/plugins, where the host looks for plugin libraries.
 set_target_properties(aacher_python PROPERTIES OUTPUT_NAME _aacher LIBRARY_OUTPUT_DIRECTORY ${AACHER_PYTHON_DIR}/aacher)
-foreach(file __init__.py agents.py envs.py gym.py spaces.py)
+set(files __init__.py agents.py envs.py gym.py spaces.py)
+foreach(file ${files})
   configure_file(aacher/${file} ${AACHER_PYTHON_DIR}/aacher/${file} COPYONLY)
 endforeach()
+
+# Installed under <prefix>/lib/python3/dist-packages (Debian's folder for /usr), where the extension's host code
+# finds <prefix>/lib/aacher/plugins. The .deb depends on the Python it was built for (cmake/install.cmake).
+list(TRANSFORM files PREPEND aacher/)
+install(FILES ${files} DESTINATION ${AACHER_INSTALL_PYTHONDIR}/aacher COMPONENT runtime)
+install(TARGETS aacher_python LIBRARY DESTINATION ${AACHER_INSTALL_PYTHONDIR}/aacher COMPONENT runtime)
+math(EXPR next_minor "${Python3_VERSION_MINOR} + 1")
+set(AACHER_PYTHON_DEB_DEPENDS
+    "python3 (>= ${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}), python3 (<< ${Python3_VERSION_MAJOR}.${next_minor}), python3-numpy"
+    CACHE INTERNAL "the .deb's dependencies for the Python module")
