@@ -41,7 +41,8 @@ endif()
 include(GNUInstallDirs)
 set(AACHER_INSTALL_PLUGINDIR ${CMAKE_INSTALL_LIBDIR}/aacher/plugins)
 set(AACHER_INSTALL_DATADIR ${CMAKE_INSTALL_DATADIR}/aacher)
-set(AACHER_INSTALL_PYTHONDIR lib/python3/dist-packages CACHE STRING "the Python package's folder, relative to the prefix")
+set(AACHER_INSTALL_PYTHONDIR lib/python3/dist-packages CACHE STRING
+    "the Python package's folder, relative to the prefix")
 foreach(dir CMAKE_INSTALL_BINDIR CMAKE_INSTALL_LIBDIR CMAKE_INSTALL_DATADIR AACHER_INSTALL_PYTHONDIR)
   if(IS_ABSOLUTE "${${dir}}")
     message(FATAL_ERROR "${dir} is '${${dir}}': it must be relative to the prefix (the installed tree finds its "
