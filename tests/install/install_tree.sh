@@ -12,7 +12,10 @@
 set -euo pipefail
 build=$(cd "$1" && pwd -P) src=$(cd "$2" && pwd -P) with_python=$3 limit=$4
 hidden="$build.moved-by-install-test"
-[ ! -e "$hidden" ] || { echo "$hidden exists (an earlier run was killed?): move it back to $build or remove it"; exit 1; }
+if [ -e "$hidden" ]; then
+  echo "$hidden exists (an earlier run was killed?): move it back to $build or remove it"
+  exit 1
+fi
 work=$(mktemp -d "${TMPDIR:-/tmp}/aacher-install.XXXXXX")
 restore() {
   if [ -d "$hidden" ] && [ ! -e "$build" ]; then mv "$hidden" "$build"; fi
@@ -161,14 +164,17 @@ print('aacher', aacher.__version__, 'from', aacher.__file__, ': FetchReach steps
   rm -rf "$work/pm" "$work/dropin"
   step "$tag-pointmass-configure" cmake -S "$work/pointmass" -B "$work/pm" -DCMAKE_BUILD_TYPE=Release \
     -DCMAKE_PREFIX_PATH="$root" -DCMAKE_LIBRARY_OUTPUT_DIRECTORY="$work/dropin"
-  grep -q "$root/lib/cmake/AacherSDK" "$work/pm/CMakeCache.txt" || fail "$root: find_package(AacherSDK) found another SDK"
+  grep -q "$root/lib/cmake/AacherSDK" "$work/pm/CMakeCache.txt" ||
+    fail "$root: find_package(AacherSDK) found another SDK"
   step "$tag-pointmass-build" cmake --build "$work/pm"
   step "$tag-pointmass-check" "$aacher" check-plugin "$work/dropin/pointmass.so"
   step "$tag-pointmass-train" "$aacher" train "$root/share/aacher/configs/pointmass.yaml" \
     --set env.plugin="$work/dropin/pointmass.so" --set train.epochs=1
-  grep -q "plugin: $work/dropin/pointmass.so" runs/pointmass/config.yaml || fail "$root: pointmass.so was not the one loaded"
+  grep -q "plugin: $work/dropin/pointmass.so" runs/pointmass/config.yaml ||
+    fail "$root: pointmass.so was not the one loaded"
   rm -rf runs
-  echo "$root: plugins, quickstart, check-plugin, emulator, MPI,$([ "$with_python" = 1 ] && echo " python,") out-of-tree plugin: ok"
+  echo "$root: plugins, quickstart, check-plugin, emulator, MPI,$([ "$with_python" = 1 ] && echo " python,")" \
+    "out-of-tree plugin: ok"
 }
 
 unset AACHER_PLUGIN_PATH PYTHONPATH AACHER_GYMNASIUM_FETCH AACHER_MPI_LIBRARY
