@@ -11,7 +11,8 @@ if(TARGET aubo_bridge AND TARGET aubo_emulator)
   target_compile_definitions(test_bridge PRIVATE BRIDGE_PLUGIN="$<TARGET_FILE:aubo_bridge>"
                                                  AUBO_EMULATOR="$<TARGET_FILE:aubo_emulator>"
                                                  SLACK_SCALE=$<IF:$<BOOL:${AACHER_SANITIZE}>,3,1>
-                                                 BRIDGE_TEST_SANITIZED=$<BOOL:${AACHER_SANITIZE}>)
+                                                 BRIDGE_TEST_SANITIZED=$<BOOL:${AACHER_SANITIZE}>
+                                                 AACHER_AUBO_URDF="${AACHER_AUBO_URDF}")
   add_dependencies(test_bridge aubo_bridge aubo_emulator)
   # 60 s is plenty in Release; a test that starts several emulators took longer under ASan on a loaded machine
   gtest_discover_tests(test_bridge TEST_PREFIX "bridge." DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120)

@@ -6,7 +6,7 @@ if(NOT TARGET aacher_python)
   return()
 endif()
 # terminal_and_close uses the experiment tests' plugins (tests/experiment), named by EXP_TEST_PLUGIN.
-foreach(name goal_env errors agent_loop checkpoint_eval threads gym pick_and_place_lift slide_outcomes
+foreach(name goal_env errors agent_loop checkpoint_eval threads gym gym_ids pick_and_place_lift slide_outcomes
              grasp_under_noise fetch_arm_response obs_stats terminal_and_close)
   add_test(NAME python.${name} COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_${name}.py -v)
   set_tests_properties(python.${name} PROPERTIES

@@ -10,6 +10,7 @@
 #include "cli/plugins_command.hpp"
 #include "cli/run_commands.hpp"
 #include "common/config_error.hpp"
+#include "common/layout.hpp"
 #include "common/log.hpp"
 #include "sweep/report.hpp"
 #include "sweep/sweep.hpp"
@@ -46,9 +47,11 @@ void add_global_options(CLI::App &app, Cli &c) {
   app.failure_message([](const CLI::App *, const CLI::Error &e) {
     return std::string("aacher: error: ") + e.what() + " (see --help)\n";
   });
-  app.footer("Plugins are searched in AACHER_PLUGIN_PATH (colon-separated folders or files), then " AACHER_BUILD_PLUGIN_DIR
-             " and " AACHER_SOURCE_PLUGIN_DIR ".\nExit status: 0 success, 1 runtime failure or failed check, 2 usage or "
-             "config error, 128 + the signal when SIGINT/SIGTERM stopped train, eval or render.");
+  std::string dirs;
+  for (const std::string &d : layout().plugin_dirs) dirs += (dirs.empty() ? "" : " and ") + d;
+  app.footer("Plugins are searched in AACHER_PLUGIN_PATH (colon-separated folders or files), then " + dirs +
+             ".\nExit status: 0 success, 1 runtime failure or failed check, 2 usage or config error, 128 + the "
+             "signal when SIGINT/SIGTERM stopped train, eval or render.");
 }
 
 void add_plugin_commands(CLI::App &app, Cli &c) {

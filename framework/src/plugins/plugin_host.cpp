@@ -16,6 +16,7 @@
 
 #include <fmt/format.h>
 
+#include "common/layout.hpp"
 #include "common/log.hpp"
 
 namespace fs = std::filesystem;
@@ -43,8 +44,7 @@ std::vector<std::string> default_search_path() {
       start = colon + 1;
     }
   }
-  out.push_back(AACHER_BUILD_PLUGIN_DIR);
-  out.push_back(AACHER_SOURCE_PLUGIN_DIR);
+  for (const std::string &dir : layout().plugin_dirs) out.push_back(dir);
   return out;
 }
 
