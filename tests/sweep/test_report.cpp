@@ -546,3 +546,119 @@ TEST(Report, PerEnvPerRunAndPerEpochTables) {
   for (const char *absent : {"each setting's measures", "## Each run", "by epoch"})
     EXPECT_EQ(plain.find(absent), std::string::npos) << absent;
 }
+
+// Episodes and time to each rate per seed, test success after minutes of wall or sim-normalised time, and the
+// success curves against episodes and time, on hand-written runs whose numbers are worked out here.
+TEST(Report, MinutesSimTimeAndSuccessCurves) {
+  Scratch s;
+  // DDPG+HER seed 2 ran on a machine twice as loaded from epoch 2 (epoch and sim seconds doubled); A10C10's epochs
+  // take 3 times seed 1's with 1.5 times its sim seconds, so its sim-normalised epochs are 20 s (R: 2 s of sim).
+  const char *runs[][2] = {
+      {"DDPG+HER/seed_1", "0,0.125,100,10,10,2\n1,0.5,200,20,10,2\n2,0.75,300,30,10,2\n3,0.875,400,40,10,2\n"},
+      {"DDPG+HER/seed_2", "0,0.25,100,10,10,2\n1,0.25,200,20,10,2\n2,0.5,300,40,20,4\n3,1,400,60,20,4\n"},
+      {"A10C10/seed_1", "0,0.625,100,30,30,3\n1,0.875,200,60,30,3\n2,1,300,90,30,3\n3,1,400,120,30,3\n"}};
+  for (const auto &[run, rows] : runs) {
+    const std::string dir = s / (std::string("out/push/") + run);
+    write(dir + "/config.yaml", "env:\n  id: FetchPush\ntrain:\n  test_episodes: 10\n");
+    std::string csv = "epoch,test/success_rate,train/episode,time/total_s,time/epoch_s,time/env_s,test/reward,"
+                      "test/mean_Q\n";
+    for (const char *c = rows; *c; ++c) csv += *c == '\n' ? std::string(",-20,-3\n") : std::string(1, *c);
+    write(dir + "/progress.csv", csv);  // (reward and mean Q for plot_FetchPush.png's panels)
+  }
+  ReportOptions o;
+  o.dir = s / "out";
+  o.reach = {0.5, 0.75, 1.0};
+  o.budgets = {250};
+  o.minutes = {0.5, 1};
+  o.per_env = o.per_run = true;
+  ASSERT_EQ(report_quiet(run_report, o), 0);
+  const std::string md = read(s / "out/summary.md");
+  const std::string head = "|---|---|\n";
+  for (const std::string &want : std::vector<std::string>{
+           // After 30 s: seed 1's epoch 2, seed 2's epoch 1 (its epoch 2 ended at 40 s); after 60 s seed 1, which ran
+           // 40 s, is left out.
+           "## Test success after 0.5 min of wall time (each seed's last test by then, over the seeds that ran that "
+           "long: mean \u00b1 standard error (the seeds' min-max))\n\n| test success after 0.5 min | FetchPush |\n" +
+               head + "| A10C10 | 0.625 |\n| DDPG+HER | 0.500 \u00b1 0.250 (0.25\u20130.75) |\n",
+           "| test success after 1 min | FetchPush |\n" + head + "| A10C10 | 0.875 |\n| DDPG+HER | 1.000, 1/2 seeds |\n",
+           "| A10C10 | 1/1: 200 episodes, 1m00s |\n| DDPG+HER | 2/2: 350 (300\u2013400) episodes, 45s |\n",
+           // Per seed: episodes and time to each rate, or how far it ran; after 250 episodes its first epoch with
+           // as many (300).
+           "| run | first at 0.50: episodes, time | first at 0.75: episodes, time | first at 1.00: episodes, time | "
+           "after 250 episodes | after 0.5 min | after 1 min |\n|---|---|---|---|---|---|---|\n"
+           "| push/A10C10/seed_1 | 100 episodes, 30s | 200 episodes, 1m00s | 300 episodes, 1m30s | 1.000 | 0.625 | "
+           "0.875 |\n| push/DDPG+HER/seed_1 | 200 episodes, 20s | 300 episodes, 30s | not in 400 episodes, 40s | 0.750 "
+           "| 0.750 | \u2013 |\n| push/DDPG+HER/seed_2 | 300 episodes, 40s | 400 episodes, 1m00s | 400 episodes, "
+           "1m00s | 0.500 | 0.250 | 1.000 |\n",
+           "| test success after 0.5 min | 0.625 | 0.500 \u00b1 0.250 (0.25\u20130.75) |\n"})
+    EXPECT_NE(md.find(want), std::string::npos) << want << "\nnot in\n" << md;
+
+  // The success curves: at each x any seed has, each seed's last test by then, over the seeds that ran that far.
+  check_png(s / "out/plot_FetchPush_success.png");
+  const std::string dat = read(s / "out/plot_FetchPush_success.dat");
+  const std::string gp = read(s / "out/plot_FetchPush_success.gp");
+  EXPECT_NE(gp.find("set xlabel 'wall time, minutes'"), std::string::npos) << gp;
+  EXPECT_NE(gp.find("index 3 using 1:3:4 with filledcurves"), std::string::npos) << gp;  // DDPG+HER's time band
+  const size_t time_part = dat.find("\n\n\n# setting A10C10\n", 1);
+  ASSERT_NE(time_part, std::string::npos) << dat;
+  const std::string episodes_part = dat.substr(0, time_part), minutes_part = dat.substr(time_part);
+  EXPECT_NE(episodes_part.find("# setting DDPG+HER\n100 0.1875 0.125 0.25\n200 0.375 0.25 0.5\n"), std::string::npos)
+      << dat;
+  // At 30 s seed 2 still shows its epoch 1 (0.25); at 60 s only seed 2 ran that far.
+  EXPECT_NE(minutes_part.find("\n0.5 0.5 0.25 0.75\n"), std::string::npos) << dat;
+  EXPECT_NE(minutes_part.find("\n1 1 1 1\n"), std::string::npos) << dat;
+
+  // --time sim: seed 2's loaded epochs count 10 s each, A10C10's 20 s.
+  o.time = "sim";
+  o.out_dir = s / "sim";
+  ASSERT_EQ(report_quiet(run_report, o), 0);
+  const std::string sim = read(s / "sim/summary.md");
+  for (const std::string &want : std::vector<std::string>{
+           "Sim-normalised times: each epoch's time/epoch_s x R / its time/env_s",
+           "(R, the least time/env_s of any of the env's epochs: FetchPush 2.000 s)",
+           "## Test success after 0.5 min of sim-normalised time",
+           "| test success after 0.5 min (sim-normalised) | FetchPush |\n" + head +
+               "| A10C10 | 0.625 |\n| DDPG+HER | 0.625 \u00b1 0.125 (0.50\u20130.75) |\n",
+           "| A10C10 | 1.000 |\n| DDPG+HER | \u2013 |\n",
+           "| first at 0.75 (sim-normalised time) | FetchPush |\n" + head +
+               "| A10C10 | 1/1: 200 episodes, 40s |\n| DDPG+HER | 2/2: 350 (300\u2013400) episodes, 35s |\n",
+           "| push/DDPG+HER/seed_2 | 300 episodes, 30s | 400 episodes, 40s | 400 episodes, 40s | 0.500 | 0.500 | "
+           "\u2013 |\n"})
+    EXPECT_NE(sim.find(want), std::string::npos) << want << "\nnot in\n" << sim;
+  EXPECT_NE(read(s / "sim/plot_FetchPush_success.gp").find("set xlabel 'sim-normalised time, minutes'"),
+            std::string::npos);
+  EXPECT_NE(read(s / "sim/plot_FetchPush_success.dat").find("\n0.5 0.625 0.5 0.75\n"), std::string::npos);
+
+  // Bad values, and runs whose sim times do not compare, are errors naming what is wrong, before anything is written.
+  o.plots = false;
+  const auto error_of = [&](const std::string &out) -> std::string {
+    o.out_dir = s / out;
+    try {
+      run_report(o);
+    } catch (const ConfigError &e) {
+      EXPECT_FALSE(fs::exists(s / (out + "/summary.md"))) << out;
+      return e.what();
+    }
+    return "(no error)";
+  };
+  o.time = "cpu";
+  EXPECT_NE(error_of("bad_time").find("--time 'cpu': expected wall"), std::string::npos);
+  o.time = "sim";
+  o.minutes = {0};
+  EXPECT_NE(error_of("bad_minutes").find("--minutes 0: expected a number of minutes > 0"), std::string::npos);
+  o.minutes = {1};
+  write(s / "out/push/A10C10/seed_2/config.yaml", "env:\n  id: FetchPush\ntrain:\n  test_episodes: 10\n");
+  write(s / "out/push/A10C10/seed_2/progress.csv",
+        "epoch,test/success_rate,train/episode,time/total_s,time/epoch_s,time/env_s\n0,0.5,200,10,10,2\n");
+  EXPECT_NE(error_of("bad_episodes").find("run different episodes per epoch (100 and 200 training"),
+            std::string::npos)
+      << error_of("bad_episodes");
+  write(s / "out/push/A10C10/seed_2/progress.csv",
+        "epoch,test/success_rate,train/episode,time/total_s,time/epoch_s\n0,0.5,100,10,10\n");
+  EXPECT_NE(error_of("no_env_s").find("A10C10/seed_2/progress.csv epoch 0 has no positive time/env_s"),
+            std::string::npos)
+      << error_of("no_env_s");
+  o.time = "wall";  // wall time needs no time/env_s
+  o.out_dir = s / "wall";
+  EXPECT_EQ(report_quiet(run_report, o), 0);
+}

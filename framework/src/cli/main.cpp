@@ -162,6 +162,16 @@ void add_sweep_commands(CLI::App &app, Cli &c) {
                        "many (each seed at its first epoch with as many or more), e.g. 750,2500,5000")
       ->delimiter(',')
       ->type_name("EPISODES");
+  c.report->add_option("--minutes", rep.minutes,
+                       "numbers of minutes, comma-separated: for each, a table of test success after that much time "
+                       "(each seed's last test by then, over the seeds that ran that long), e.g. 30,60")
+      ->delimiter(',')
+      ->type_name("MINUTES");
+  c.report->add_option("--time", rep.time,
+                       "the time of --minutes, --reach and the plots: wall (time/total_s) or sim (each epoch's time "
+                       "normalised by its simulator's speed: docs/sweeps.md)")
+      ->check(CLI::IsMember({"wall", "sim"}))
+      ->capture_default_str();
   c.report->add_option("--baseline", rep.baseline,
                        "a setting: beside each cell's update time, its ratio to this setting's in the same env")
       ->type_name("SETTING");

@@ -72,6 +72,18 @@ CellEpochs cell_epochs(const Table &t, long long epoch) {
   return c;
 }
 
+// Under --time sim, how the times were normalised, with each env's reference sim time.
+std::string sim_note(const std::map<std::string, double> &reference) {
+  std::string md = "\nSim-normalised times: each epoch's time/epoch_s x R / its time/env_s (its simulator's seconds), "
+                   "summed over the epochs: the time the run would have taken had its simulator always been as fast "
+                   "as in the fastest epoch of any run of its env (R, the least time/env_s of any of the env's "
+                   "epochs:";
+  const char *separator = " ";
+  for (const auto &[env, r] : reference) md += separator + env + " " + fixed(r, 3) + " s", separator = ", ";
+  return md + "). This removes a machine's load, which slows updates and simulator alike, not the difference "
+              "between CPUs whose updates and simulator speed differ by different factors.\n";
+}
+
 std::string md_intro(const Table &t, const ReportOptions &o, const CellEpochs &at) {
   std::string md = "# Results: " + o.dir + "\n\n";
   md += count_text(t.runs.size(), "run") + ". Each cell: our mean over seeds \u00b1 standard error at epoch " +
@@ -260,10 +272,11 @@ bool counts_episodes(const std::vector<const Run *> &runs) {
 // When each seed of a cell first had a test success of `rate` or more: "k/n: mean (min-max) episodes, mean wall
 // time" over the k seeds that got there (training episodes from train/episode; epochs, counted from 1, where a
 // run has no such column), or "0/n in N episodes" with N the fewest any seed ran.
-Measure reach_measure(double rate) {
-  return {"First test success of " + fixed(rate, 2) +
-              " or more (seeds that got there: training episodes, mean over them (min-max), wall time)",
-          "first at " + fixed(rate, 2), true, [rate](const GroupKey &, const Group &group) {
+Measure reach_measure(double rate, bool sim) {
+  return {"First test success of " + fixed(rate, 2) + " or more (seeds that got there: training episodes, mean over "
+              "them (min-max), " + (sim ? "sim-normalised time)" : "wall time)"),
+          "first at " + fixed(rate, 2) + (sim ? " (sim-normalised time)" : ""), true,
+          [rate, sim](const GroupKey &, const Group &group) {
             const bool episodes = counts_episodes(group.runs);
             const auto count = [&](const Run &r, long long e) { return episodes ? r.episodes.at(e) : double(e + 1); };
             std::vector<double> at, walls;
@@ -274,7 +287,7 @@ Measure reach_measure(double rate) {
               for (const auto &[e, v] : r->epochs)
                 if (v[0] >= rate) {  // v[0]: test/success_rate
                   at.push_back(count(*r, e));
-                  walls.push_back(r->wall_s.at(e));
+                  walls.push_back(r->time_s.at(e));
                   break;
                 }
             }
@@ -284,7 +297,7 @@ Measure reach_measure(double rate) {
             const Stats st = stats(at), wall = stats(walls);
             return of + ": " + thousands(st.mean) +
                    (at.size() > 1 ? " (" + thousands(st.min) + "\u2013" + thousands(st.max) + ")" : "") + unit +
-                   (wall.n > 0 ? ", " + duration_text(wall.mean) + mixed_note(group) : "");
+                   (wall.n > 0 ? ", " + duration_text(wall.mean) + (sim ? "" : mixed_note(group)) : "");
           }};
 }
 
@@ -304,7 +317,7 @@ using Window = std::pair<long long, long long>;
 std::string window_text(const Window &w) { return std::to_string(w.first) + "-" + std::to_string(w.second); }
 
 // Test success averaged over the epochs first..last of each seed that has them all, then over those seeds:
-// "mean ± standard error (min-max of the seeds' means)", and "k/n seeds" where some seed lacks an epoch.
+// "mean \u00b1 standard error (min-max of the seeds' means)", and "k/n seeds" where some seed lacks an epoch.
 Measure window_measure(const Window &w) {
   return {"Test success averaged over epochs " + window_text(w) +
               " (per seed, then over seeds: mean \u00b1 standard error (the seeds' min-max))",
@@ -324,6 +337,17 @@ Measure window_measure(const Window &w) {
           }};
 }
 
+// A run's test success at its first epoch with `budget` or more training episodes (train/episode); nan when it has
+// none that far.
+double success_after_episodes(const Run &r, long long budget) {
+  for (const auto &[e, n] : r.episodes)
+    if (std::isfinite(n) && n >= double(budget)) {
+      const auto row = r.epochs.find(e);
+      return row != r.epochs.end() ? row->second[0] : NAN;  // [0]: test/success_rate
+    }
+  return NAN;
+}
+
 // Test success after `budget` training episodes: each seed at its first epoch with that many or more (from
 // train/episode), then over seeds as in the --window table; a seed that has not got that far is left out, and said.
 Measure budget_measure(long long budget) {
@@ -333,14 +357,26 @@ Measure budget_measure(long long budget) {
           "test success after " + thousands(double(budget)) + " episodes", true,
           [budget](const GroupKey &, const Group &group) {
             std::vector<double> at;
-            for (const Run *r : group.runs)
-              for (const auto &[e, n] : r->episodes)
-                if (std::isfinite(n) && n >= double(budget)) {
-                  if (const auto row = r->epochs.find(e); row != r->epochs.end() && std::isfinite(row->second[0]))
-                    at.push_back(row->second[0]);  // [0]: test/success_rate
-                  break;
-                }
+            for (const Run *r : group.runs) at.push_back(success_after_episodes(*r, budget));
             return seeds_cell(at, group.runs.size());
+          }};
+}
+
+// "30 min", "1.5 min".
+std::string minutes_text(double minutes) { return format_value(minutes) + " min"; }
+
+// Test success after `minutes` of the report's time: each seed's last test within them, over the seeds that ran
+// that long (the others are left out, and said), as in the --window table.
+Measure minutes_measure(double minutes, bool sim) {
+  const std::string time = sim ? "sim-normalised time" : "wall time";
+  return {"Test success after " + minutes_text(minutes) + " of " + time +
+              " (each seed's last test by then, over the seeds that ran that long: mean \u00b1 standard error (the "
+              "seeds' min-max))",
+          "test success after " + minutes_text(minutes) + (sim ? " (sim-normalised)" : ""), true,
+          [minutes, sim](const GroupKey &, const Group &group) {
+            std::vector<double> at;
+            for (const Run *r : group.runs) at.push_back(success_by(*r, &Run::time_s, 60 * minutes));
+            return seeds_cell(at, group.runs.size()) + (sim ? "" : mixed_note(group));
           }};
 }
 
@@ -358,7 +394,8 @@ std::vector<Measure> measures(const Table &t, const ReportOptions &o, const std:
     ms.push_back(update_measure(t, o, at));
   for (const Window &w : windows) ms.push_back(window_measure(w));
   for (long long budget : o.budgets) ms.push_back(budget_measure(budget));
-  for (double rate : o.reach) ms.push_back(reach_measure(rate));
+  for (double m : o.minutes) ms.push_back(minutes_measure(m, o.time == "sim"));
+  for (double rate : o.reach) ms.push_back(reach_measure(rate, o.time == "sim"));
   return ms;
 }
 
@@ -465,6 +502,46 @@ std::string md_per_run_table(const Table &t, const ReportOptions &o, const std::
   return md;
 }
 
+// --per-run, second table: a row per run, its first test at each --reach rate (training episodes and time, or how
+// far it ran: "not in 5,000 episodes, 1h10m"), its test success after each --budgets number of episodes (as in
+// their table) and after each --minutes of time ("\u2013" where it did not run that far).
+std::string md_per_seed_table(const Table &t, const ReportOptions &o) {
+  const bool sim = o.time == "sim";
+  std::string md = std::string("\n## Each run: episodes and ") + (sim ? "sim-normalised" : "wall") +
+                   " time to its first test at each rate, and its test success after each budget\n\n| run |";
+  std::string rule = "|---|";
+  const auto column = [&](const std::string &name) { append_cell(md, name), rule += "---|"; };
+  for (double rate : o.reach) column("first at " + fixed(rate, 2) + ": episodes, " + (sim ? "sim time" : "time"));
+  for (long long budget : o.budgets) column("after " + thousands(double(budget)) + " episodes");
+  for (double m : o.minutes) column("after " + minutes_text(m) + (sim ? " (sim)" : ""));
+  md += "\n" + rule + "\n";
+  for (const Run *r : runs_in_order(t)) {
+    md += "| " + r->label + " |";
+    const bool episodes = counts_episodes({r});
+    const auto count = [&](long long e) {
+      return episodes ? thousands(r->episodes.at(e)) + " episodes" : std::to_string(e + 1) + " epochs";
+    };
+    for (double rate : o.reach) {
+      const auto first = std::find_if(r->epochs.begin(), r->epochs.end(), [&](const auto &ev) {
+        return ev.second[0] >= rate;  // [0]: test/success_rate
+      });
+      const long long e = first == r->epochs.end() ? r->epochs.rbegin()->first : first->first;
+      append_cell(md, (first == r->epochs.end() ? "not in " : "") + count(e) + ", " +
+                          duration_text(r->time_s.at(e)));
+    }
+    for (long long budget : o.budgets) {
+      const double v = success_after_episodes(*r, budget);
+      append_cell(md, std::isfinite(v) ? fixed(v, 3) : std::string("\u2013"));
+    }
+    for (double m : o.minutes) {
+      const double v = success_by(*r, &Run::time_s, 60 * m);
+      append_cell(md, std::isfinite(v) ? fixed(v, 3) : std::string("\u2013"));
+    }
+    md += "\n";
+  }
+  return md;
+}
+
 // --per-epoch: per metric, a row per run and a column per epoch; the metric heads the first column.
 std::string md_per_epoch_tables(const Table &t) {
   const std::vector<const Run *> runs = runs_in_order(t);
@@ -515,14 +592,15 @@ Window parse_window(const std::string &text) {
 // over each --window and after each --budgets number of episodes, and when each cell first reached each --reach
 // rate; then the --per-env, --per-run and --per-epoch tables.
 void write_summary_md(const Table &t, const ReportOptions &o, const std::vector<Window> &windows,
-                      const std::string &out_dir) {
+                      const std::map<std::string, double> &sim_reference, const std::string &out_dir) {
   const CellEpochs at = cell_epochs(t, o.epoch);
   const std::vector<Measure> ms = measures(t, o, windows, at);
   std::string md = md_intro(t, o, at);
+  if (o.time == "sim") md += sim_note(sim_reference);
   for (const Measure &m : ms)
     if (m.own_table) md += "\n## " + m.heading + "\n" + md_header(t, m.column) + md_rows(t, m.cell);
   if (o.per_env) md += md_per_env_tables(t, ms);
-  if (o.per_run) md += md_per_run_table(t, o, windows);
+  if (o.per_run) md += md_per_run_table(t, o, windows) + md_per_seed_table(t, o);
   if (o.per_epoch) md += md_per_epoch_tables(t);
   write_file_atomic((fs::path(out_dir) / "summary.md").string(), md);
 }
@@ -537,11 +615,17 @@ int run_report(const ReportOptions &o) {
     if (!(rate > 0 && rate <= 1)) throw ConfigError("--reach " + format_value(rate) + ": expected a success rate in (0, 1]");
   for (long long budget : o.budgets)
     if (budget <= 0) throw ConfigError("--budgets " + std::to_string(budget) + ": expected a number of training episodes > 0");
+  for (double m : o.minutes)
+    if (!(m > 0 && std::isfinite(m))) throw ConfigError("--minutes " + format_value(m) + ": expected a number of minutes > 0");
+  if (o.time != "wall" && o.time != "sim")
+    throw ConfigError("--time '" + o.time + "': expected wall (time/total_s) or sim (normalised by each run's sim "
+                      "speed)");
   std::vector<Window> windows;  // a bad one fails before anything is written
   for (const std::string &w : o.windows) windows.push_back(parse_window(w));
   const std::string out_dir = o.out_dir.empty() ? o.dir : o.out_dir;
   Table table = collect(o.dir, o.reference);
   aggregate(table);
+  const std::map<std::string, double> sim_reference = set_time_axis(table, o.time == "sim");
   if (!o.baseline.empty() && std::find(table.settings.begin(), table.settings.end(), o.baseline) == table.settings.end())
     throw ConfigError("--baseline '" + o.baseline + "': no run under '" + o.dir + "' has that setting (they have: " +
                       join(table.settings) + ")");
@@ -549,11 +633,11 @@ int run_report(const ReportOptions &o) {
   fs::create_directories(out_dir, ec);
   if (ec) throw std::runtime_error("cannot create '" + out_dir + "': " + ec.message());
   write_summary_csv(table, out_dir);
-  write_summary_md(table, o, windows, out_dir);
+  write_summary_md(table, o, windows, sim_reference, out_dir);
   std::printf("report: %s in %s -> %s, %s\n", count_text(table.runs.size(), "run").c_str(),
               count_text(table.groups.size(), "group").c_str(), (fs::path(out_dir) / "summary.csv").c_str(),
               (fs::path(out_dir) / "summary.md").c_str());
-  if (o.plots) write_plots(table, out_dir);
+  if (o.plots) write_plots(table, out_dir, o.time == "sim" ? "sim-normalised time" : "wall time");
   return 0;
 }
 

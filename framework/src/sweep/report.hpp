@@ -18,6 +18,9 @@ struct ReportOptions {
   std::vector<double> reach = {0.5, 0.9};  // a table per rate: each cell's first epoch at that test success or more
   std::vector<std::string> windows;  // "FIRST-LAST" each: a table of test success averaged over those epochs
   std::vector<long long> budgets;  // a table per number: each seed's test success after that many training episodes
+  std::vector<double> minutes;  // a table per number: each seed's test success after that many minutes
+  std::string time = "wall";  // the time of --minutes, --reach and the plots: "wall" (time/total_s) or "sim"
+                              // (normalised by each run's sim speed: docs/sweeps.md)
   std::string baseline;   // a setting: the update time's ratio to its, per env; "": no ratio
   bool per_env = false;    // also one table per env: a column per setting, a row per measure
   bool per_run = false;    // also one table with a row per run: epochs, windows, best, first at each rate, times

@@ -12,6 +12,7 @@
 
 #include "aacher/file_io.hpp"
 #include "common/config_error.hpp"
+#include "common/text.hpp"
 #include "run/progress.hpp"
 #include "sweep/report_data.hpp"
 
@@ -111,6 +112,7 @@ void read_progress(const fs::path &csv_path, Run &r) {
   };
   const long epoch_col = column("epoch"), time_col = column("time/total_s"), episode_col = column("train/episode");
   const long epoch_time_col = column("time/epoch_s"), update_col = column("time/agent_update_s");
+  const long env_col = column("time/env_s");
   long cols[kMetricCount];
   for (int m = 0; m < kMetricCount; ++m) cols[m] = column(kMetrics[m].column);
   if (!t.rows.empty() && std::all_of(cols, cols + kMetricCount, [](long c) { return c < 0; }))
@@ -127,6 +129,7 @@ void read_progress(const fs::path &csv_path, Run &r) {
     r.episodes[std::llround(e)] = field(episode_col);
     r.epoch_s[std::llround(e)] = field(epoch_time_col);
     r.update_s[std::llround(e)] = field(update_col);
+    r.env_s[std::llround(e)] = field(env_col);
   }
 }
 
@@ -275,6 +278,95 @@ void aggregate(Table &t) {
               [](const Run *a, const Run *b) { return natural_less(a->label, b->label); });
   }
   order_columns_and_rows(t);
+}
+
+namespace {
+
+// A run's training episodes per epoch (train/episode's steps): one number when every epoch ran as many, else nan.
+double episodes_per_epoch(const Run &r) {
+  double per = NAN, before = 0;
+  long long previous = -1;
+  for (const auto &[e, n] : r.episodes) {
+    if (!std::isfinite(n) || e != previous + 1) return NAN;
+    if (std::isfinite(per) && n - before != per) return NAN;
+    per = n - before, before = n, previous = e;
+  }
+  return per;
+}
+
+// The config's train.test_episodes as written ("" when it has none).
+std::string test_episodes_of(const YAML::Node &cfg) {
+  try {
+    const YAML::Node n = cfg["train"]["test_episodes"];
+    if (n.IsDefined() && n.IsScalar()) return n.Scalar();
+  } catch (const YAML::Exception &) {
+  }
+  return "";
+}
+
+}  // namespace
+
+std::map<std::string, double> set_time_axis(Table &t, bool sim) {
+  std::map<std::string, double> reference;
+  for (Run &r : t.runs) r.time_s = r.wall_s;
+  if (!sim) return reference;
+  // The simulator's work per epoch must be the same in every run of an env for its time to measure the machine.
+  std::map<std::string, const Run *> first;
+  for (const Run &r : t.runs) {
+    for (const auto &[e, v] : r.epochs) {
+      const double env = r.env_s.at(e), epoch = r.epoch_s.at(e);
+      if (!(env > 0) || !(epoch > 0))
+        throw ConfigError("--time sim: " + r.dir + "/progress.csv epoch " + std::to_string(e) +
+                          " has no positive time/env_s and time/epoch_s (got " + format_value(env) + " and " +
+                          format_value(epoch) + "): its sim time cannot normalise its time");
+      const auto [it, fresh] = reference.try_emplace(r.env, env);
+      if (!fresh) it->second = std::min(it->second, env);
+    }
+    const double per = episodes_per_epoch(r);
+    if (!std::isfinite(per))
+      throw ConfigError("--time sim: " + r.dir + "/progress.csv: its epochs do not all run the same number of "
+                        "training episodes (train/episode), so its sim time per epoch does not measure its machine");
+    const auto [other, fresh] = first.try_emplace(r.env, &r);
+    if (!fresh && (episodes_per_epoch(*other->second) != per ||
+                   test_episodes_of(other->second->config) != test_episodes_of(r.config)))
+      throw ConfigError("--time sim: " + other->second->dir + " and " + r.dir + " (both " + r.env +
+                        ") run different episodes per epoch (" + format_value(episodes_per_epoch(*other->second)) +
+                        " and " + format_value(per) + " training, train.test_episodes '" +
+                        test_episodes_of(other->second->config) + "' and '" + test_episodes_of(r.config) +
+                        "'): their sim times do not compare");
+  }
+  for (Run &r : t.runs) {
+    double sum = 0;
+    for (auto &[e, s] : r.time_s) s = sum += r.epoch_s.at(e) * reference.at(r.env) / r.env_s.at(e);
+  }
+  return reference;
+}
+
+double success_by(const Run &r, std::map<long long, double> Run::*axis, double x) {
+  const std::map<long long, double> &at = r.*axis;
+  double last = NAN, value = NAN;
+  for (const auto &[e, v] : r.epochs) {
+    const auto a = at.find(e);
+    if (a == at.end() || !std::isfinite(a->second)) continue;
+    last = a->second;
+    if (a->second <= x && std::isfinite(v[0])) value = v[0];  // v[0]: test/success_rate
+  }
+  return last >= x ? value : NAN;
+}
+
+std::vector<CurvePoint> success_curve(const Group &group, std::map<long long, double> Run::*axis) {
+  std::set<double> xs;
+  for (const Run *r : group.runs)
+    for (const auto &[e, x] : r->*axis)
+      if (std::isfinite(x) && r->epochs.count(e)) xs.insert(x);
+  std::vector<CurvePoint> curve;
+  for (double x : xs) {
+    std::vector<double> values;
+    for (const Run *r : group.runs) values.push_back(success_by(*r, axis, x));
+    const Stats st = stats(values);
+    if (st.n > 0) curve.push_back({x, st});
+  }
+  return curve;
 }
 
 }  // namespace aacher::host

@@ -36,6 +36,8 @@ struct Run {
   std::map<long long, double> episodes;                          // epoch -> train/episode (nan when missing)
   std::map<long long, double> epoch_s;                           // epoch -> time/epoch_s (nan when missing)
   std::map<long long, double> update_s;                          // epoch -> time/agent_update_s (nan when missing)
+  std::map<long long, double> env_s;                             // epoch -> time/env_s (nan when missing)
+  std::map<long long, double> time_s;  // epoch -> the report's time (set_time_axis): wall or sim-normalised seconds
   std::vector<std::string> machines;  // machine.txt's machines, each once, in order (empty: none recorded)
 };
 
@@ -71,8 +73,29 @@ Table collect(const std::string &dir, const std::string &reference);
 // Groups the runs, computes the statistics per epoch, and the column and row order.
 void aggregate(Table &table);
 
-// The plots (plots.cpp): per env, plot_<env>.dat and .gp in out_dir, then gnuplot draws plot_<env>.png. Throws
+// Fills each run's time_s: its wall time (time/total_s), or with `sim` the sim-normalised time: per epoch
+// time/epoch_s x R / time/env_s, summed over the epochs, R per env the least time/env_s of any epoch of its runs.
+// Returns R per env (empty without `sim`). Throws ConfigError with `sim` for a run without a positive time/env_s and
+// time/epoch_s at every epoch, or runs of one env whose epochs run different numbers of episodes (so that their
+// simulators do different work per epoch).
+std::map<std::string, double> set_time_axis(Table &table, bool sim);
+
+// Test success over a group's runs against `axis` (train/episode or time_s): at every x some run has, each run's
+// last test at or before x, over the runs that ran as far as x (the last finite x of a run's is its end).
+struct CurvePoint {
+  double x;
+  Stats success;
+};
+std::vector<CurvePoint> success_curve(const Group &group, std::map<long long, double> Run::*axis);
+
+// A run's test success at its last epoch whose `axis` value is at most `x`; nan when the run did not get as far as
+// x (its last axis value is below it) or had no test by then.
+double success_by(const Run &run, std::map<long long, double> Run::*axis, double x);
+
+// The plots (plots.cpp): per env, plot_<env>.dat and .gp in out_dir, then gnuplot draws plot_<env>.png; the same
+// for plot_<env>_success (test success against training episodes and against time_s, in minutes). Throws
 // std::runtime_error when gnuplot is missing or fails.
-void write_plots(const Table &table, const std::string &out_dir);
+// `time_label` names the time axis of the success plots (plot_<env>_success: against episodes and against time).
+void write_plots(const Table &table, const std::string &out_dir, const std::string &time_label);
 
 }  // namespace aacher::host
