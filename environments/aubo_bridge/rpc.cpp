@@ -104,7 +104,8 @@ Read receive(int fd, std::string &buf, Clock::time_point deadline) {
     char chunk[65536];
     const ssize_t n = ::recv(fd, chunk, sizeof chunk, 0);
     if (n < 0 && (errno == EAGAIN || errno == EINTR)) continue;
-    if (n == 0) return Read::kClosed;
+    // A reset is the peer closing while a request of ours was unread: closed, as an orderly close is.
+    if (n == 0 || (n < 0 && errno == ECONNRESET)) return Read::kClosed;
     if (n < 0) return Read::kFailed;
     buf.append(chunk, static_cast<size_t>(n));
     return Read::kData;
