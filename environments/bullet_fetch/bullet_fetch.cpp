@@ -22,7 +22,7 @@ constexpr double kDt = kSubstepsPerStep * kSubstepSeconds;  // seconds per env s
 constexpr uint32_t kMaxSteps = 50;
 constexpr double kMaxDisplacement = 0.05;  // Gymnasium's pos_ctrl scale: metres per unit action
 // Gymnasium-Robotics puts the mocap on the gripper plus 0.05 a each step, and its soft weld then moves the gripper
-// 0.63-0.66 of that within the step (scripts/fetch_arm_response.py on plugins/mujoco_fetch, at |a| 0.2 and 1).
+// 0.63-0.66 of that within the step (analysis/fetch_arm_response.py on plugins/mujoco_fetch, at |a| 0.2 and 1).
 // Our arm's motors carry the gripper about 4 % past a target, so a target of 0.62 x 0.05 a moves it 0.65 of it.
 constexpr double kWeldFraction = 0.62;
 constexpr double kTableTop = 0.4;

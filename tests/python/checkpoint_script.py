@@ -1,4 +1,4 @@
-"""What the tests of the scripts that play a saved agent (scripts/pick_and_place_lift.py and slide_outcomes.py)
+"""What the tests of the scripts that play a saved agent (analysis/pick_and_place_lift.py and slide_outcomes.py)
 share: running one, an untrained agent's checkpoint to run it on, and the errors every such script must give."""
 
 import os
@@ -9,8 +9,8 @@ import aacher
 
 
 def run(script, *args):
-    """Runs scripts/<script> with the given arguments; returns the finished process."""
-    path = os.path.join(os.path.dirname(__file__), "..", "..", "scripts", script)
+    """Runs analysis/<script> with the given arguments; returns the finished process."""
+    path = os.path.join(os.path.dirname(__file__), "..", "..", "analysis", script)
     return subprocess.run([sys.executable, path, *args], capture_output=True, text=True)
 
 

@@ -1,4 +1,4 @@
-"""scripts/fetch_arm_response.py: a step moves the Bullet gripper 0.6-0.7 of 0.05 m x a along every axis (what
+"""analysis/fetch_arm_response.py: a step moves the Bullet gripper 0.6-0.7 of 0.05 m x a along every axis (what
 Gymnasium-Robotics' gripper moves), the earlier accumulated command the whole of it, and bad arguments are errors."""
 
 import re

@@ -1,4 +1,4 @@
-"""scripts/grasp_under_noise.py: without noise its scripted grasp lifts the Bullet box every time, with noise it
+"""analysis/grasp_under_noise.py: without noise its scripted grasp lifts the Bullet box every time, with noise it
 prints counts within the episodes run, and bad arguments are errors, not tracebacks."""
 
 import re

@@ -1,4 +1,4 @@
-"""scripts/obs_stats.py on a saved FetchPickAndPlace agent: a row per observation component over all the steps
+"""analysis/obs_stats.py on a saved FetchPickAndPlace agent: a row per observation component over all the steps
 played, the floor keeps the box's height near the table's, and bad arguments are errors, not tracebacks."""
 
 import re

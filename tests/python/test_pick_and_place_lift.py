@@ -1,4 +1,4 @@
-"""scripts/pick_and_place_lift.py runs on a saved FetchPickAndPlace agent: its test episodes split into goals on the
+"""analysis/pick_and_place_lift.py runs on a saved FetchPickAndPlace agent: its test episodes split into goals on the
 table and in the air add up, as do its failed air-goal episodes split by what went wrong, and a checkpoint it
 cannot load is an error naming the file, not a traceback."""
 

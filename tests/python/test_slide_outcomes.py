@@ -1,4 +1,4 @@
-"""scripts/slide_outcomes.py runs on a saved FetchSlide agent: its test episodes split by the goal's distance add
+"""analysis/slide_outcomes.py runs on a saved FetchSlide agent: its test episodes split by the goal's distance add
 up, as do its failed episodes split by where the puck ended, and a checkpoint it cannot load is an error naming
 the file, not a traceback."""
 

@@ -8,7 +8,7 @@ inside it, then 3 steps of zero action: counts the moves after which the gripper
 prints the sideways (y) move from the start pose step by step. Runs on any env with Fetch's action and observation,
 e.g. Gymnasium-Robotics' own model:
 
-  PYTHONPATH=build/python /usr/bin/python3 scripts/fetch_arm_response.py [--urdf robots/fetch/fetch.urdf] \
+  PYTHONPATH=build/python /usr/bin/python3 analysis/fetch_arm_response.py [--urdf robots/fetch/fetch.urdf] \
       [--env MujocoFetchPickAndPlace --set assets=<Gymnasium-Robotics>/gymnasium_robotics/envs/assets/fetch]
 """
 

@@ -7,7 +7,7 @@ percentile of |x|: what the agent's observation normaliser sees. Comparing two e
 observations differ, e.g. a run's checkpoint on the Bullet task without and with the floor, or Gymnasium-Robotics'
 own model:
 
-  PYTHONPATH=build/python /usr/bin/python3 scripts/obs_stats.py RUN/checkpoints/epoch_0019.agent --explore \\
+  PYTHONPATH=build/python /usr/bin/python3 analysis/obs_stats.py RUN/checkpoints/epoch_0019.agent --explore \\
       [--set floor=false] [--env MujocoFetchPickAndPlace --set assets=DIR]
 
 The agent's settings are those of configs/baselines/fetch_pick_and_place.yaml (3 x 256, no LayerNorm, a buffer of

@@ -8,7 +8,7 @@ and rose more than 5 and 10 cm. `--untrained` puts a zero action in the scripted
 actor's exploration. Compares envs that share the observation layout, e.g. the Bullet task and Gymnasium-Robotics'
 own model:
 
-  PYTHONPATH=build/python /usr/bin/python3 scripts/grasp_under_noise.py [--env FetchPickAndPlace] \\
+  PYTHONPATH=build/python /usr/bin/python3 analysis/grasp_under_noise.py [--env FetchPickAndPlace] \\
       [--set grip_command=accumulated] [--noise-on all|xyz|a3|none] [--untrained] [--episodes 300]
   ... --env MujocoFetchPickAndPlace --set assets=<Gymnasium-Robotics>/gymnasium_robotics/envs/assets/fetch
 """

@@ -7,7 +7,7 @@ held off the goal, let go by the agent's own a[3] >= 0 (which opens the fingers)
 it. Then runs episodes with the agent's training exploration and counts how often the box rises above its
 start, which bounds how many hindsight goals in the air the replay buffer gets.
 
-  PYTHONPATH=build/python /usr/bin/python3 scripts/pick_and_place_lift.py RUN_DIR/checkpoints/epoch_0017.agent \
+  PYTHONPATH=build/python /usr/bin/python3 analysis/pick_and_place_lift.py RUN_DIR/checkpoints/epoch_0017.agent \
       [--urdf the run's env.urdf] [--env MujocoFetchPickAndPlace --set assets=DIR]
       [--trained-on MujocoFetchPickAndPlace: a checkpoint trained in the other simulator, played in --env's]
 

@@ -6,7 +6,7 @@ start, and sorts each failed episode by where the puck ended against the line fr
 never struck (moved less than 1 cm), short of the goal, past it, or wide of the line (the sideways error larger
 than the error along it).
 
-  PYTHONPATH=build/python /usr/bin/python3 scripts/slide_outcomes.py RUN_DIR/checkpoints/epoch_0030.agent \
+  PYTHONPATH=build/python /usr/bin/python3 analysis/slide_outcomes.py RUN_DIR/checkpoints/epoch_0030.agent \
       [--set KEY=VALUE for each of the run's env settings, e.g. puck_friction=0.2 floor=false] [--urdf FILE]
 
 The agent's settings are those of configs/baselines/fetch_slide.yaml (3 x 256, no LayerNorm, a buffer of 19e6
