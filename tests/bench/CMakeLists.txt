@@ -29,3 +29,12 @@ if(TARGET bench_fetch_steps)  # Loads bullet_fetch.so as a host does.
     set_target_properties(bench_fetch_steps PROPERTIES EXCLUDE_FROM_ALL ON)
   endif()
 endif()
+if(TARGET bench_epoch)  # A real epoch through the CLI, and the same agent and env through the host's own code.
+  if(TARGET aacher)
+    target_link_libraries(bench_epoch PRIVATE aacher_host)
+    target_compile_definitions(bench_epoch PRIVATE BENCH_AACHER_BIN="$<TARGET_FILE:aacher>")
+    add_dependencies(bench_epoch aacher)
+  else()
+    set_target_properties(bench_epoch PROPERTIES EXCLUDE_FROM_ALL ON)
+  endif()
+endif()
