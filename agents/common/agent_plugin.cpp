@@ -96,6 +96,12 @@ class LearnerAgent final : public sdk::Agent {
   void store_terminal_episodes(uint32_t n, const aacher_episode *episodes, const int32_t *terminated) override {
     need().store_episodes(n, episodes, terminated);
   }
+  // The policy snapshot (AACHER_POLICY_SNAPSHOT_EXTENSION): rollouts with a frozen policy beside train().
+  bool has_policy_snapshot() const override { return true; }
+  void take_policy_snapshot() override { need().take_snapshot(); }
+  void act_with_snapshot(uint32_t n, const float *obs, const float *goal, bool explore, float *action) override {
+    need().act_snapshot(n, obs, goal, explore, action);
+  }
   void train(uint32_t batches) override { need().train(batches); }
   void update_targets() override { need().update_targets(); }
 
@@ -116,7 +122,7 @@ class LearnerAgent final : public sdk::Agent {
             {"stats_g/std", mean_of(L.goal_stats().std())},
             {"buffer/transitions", double(L.replay().transitions())},
             {"train/updates", double(L.updates())},
-            {"time/agent_act_s", times.act},
+            {"time/agent_act_s", times.act + times.snapshot_act},
             {"time/agent_store_s", times.store},
             {"time/agent_normaliser_s", times.normaliser},
             {"time/agent_her_sample_s", times.sample},

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "aacher/learning/adam.hpp"
@@ -539,6 +540,44 @@ TEST(Learner, ActUsesTheMeanActionAndExploresWithinBounds) {
     }
   }
   EXPECT_GT(differ, 500);
+}
+
+// The snapshot acts as act() did when it was taken (its exploration from the same stream), on its own thread while
+// train() and update_targets() run, and keeps doing so, whatever the networks and normalisers do, until it is
+// taken again.
+TEST(Learner, PolicySnapshotActsAsActDidWhileTrainRunsBeside) {
+  point_task::Reward reward;
+  LearnerConfig cfg = small_config(3, 2);
+  cfg.threads = 2;
+  const EnvShape env = point_env(10);
+  Learner L("aacher", cfg, env, &reward.table, 5), twin("aacher", cfg, env, &reward.table, 5);
+  EXPECT_THROW(L.act_snapshot(1, nullptr, nullptr, false, nullptr), std::logic_error);
+  for (Learner *l : {&L, &twin}) {
+    store(*l, random_episodes(5, 10, 2, true));
+    l->train(3);
+  }
+  const Batch b = random_batch(env, 4, 8);
+  const size_t na = size_t(4) * env.action_dim;
+  std::vector<float> mean(na), expected(na * 20), got(na * 20);
+  L.act(4, b.o.data(), b.g.data(), false, mean.data(), nullptr);
+  for (int rep = 0; rep < 20; ++rep) twin.act(4, b.o.data(), b.g.data(), true, &expected[rep * na], nullptr);
+  L.take_snapshot();
+  std::thread rollout([&] {
+    for (int rep = 0; rep < 20; ++rep) L.act_snapshot(4, b.o.data(), b.g.data(), true, &got[rep * na]);
+  });
+  L.train(10);
+  L.update_targets();
+  rollout.join();
+  EXPECT_EQ(got, expected);
+  store(L, random_episodes(2, 10, 7, true));  // the normalisers move on too
+  std::vector<float> after(na), frozen(na);
+  L.act(4, b.o.data(), b.g.data(), false, after.data(), nullptr);
+  L.act_snapshot(4, b.o.data(), b.g.data(), false, frozen.data());
+  EXPECT_NE(after, mean);   // the networks moved on
+  EXPECT_EQ(frozen, mean);  // the snapshot did not
+  L.take_snapshot();
+  L.act_snapshot(4, b.o.data(), b.g.data(), false, frozen.data());
+  EXPECT_EQ(frozen, after);
 }
 
 TEST(Learner, StoreEpisodesUpdatesTheNormaliserFromHerSamples) {

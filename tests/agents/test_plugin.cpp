@@ -203,6 +203,38 @@ TEST(Plugin, TableCallsAndErrors) {
   std::filesystem::remove(path);
 }
 
+// Both plugins offer the policy snapshot: it acts as act() did at take(), with the same exploration stream, and
+// refuses to act before take() with its own message.
+TEST(Plugin, PolicySnapshotActsWithTheFrozenPolicy) {
+  FakeHost host;
+  for (const char *id : {"ddpg_her", "aacher"}) {
+    SCOPED_TRACE(id);
+    plugin_loader::Library lib(std::string(id) == "aacher" ? AGENT_AACHER_PATH : AGENT_DDPG_HER_PATH, &host.host);
+    std::map<std::string, std::string> set = {{"hidden", "16"}, {"layers", "2"}, {"batch_size", "32"}};
+    if (std::string(id) == "aacher") set["ensemble"] = "A2C2";
+    aacher_agent *a = create(lib, host, id, set), *twin = create(lib, host, id, set);
+    PointSetup su;
+    ASSERT_EQ(a->setup(a, &su.s), AACHER_OK) << a->last_error(a);
+    ASSERT_EQ(twin->setup(twin, &su.s), AACHER_OK);
+    const auto *ext = static_cast<const aacher_policy_snapshot *>(a->get_extension(a, AACHER_POLICY_SNAPSHOT_EXTENSION));
+    ASSERT_NE(ext, nullptr);
+    float obs[2] = {0.2f, -0.1f}, goal[2] = {0.1f, 0.1f}, frozen[2], now[2], expected[2];
+    EXPECT_EQ(ext->act(a, 1, obs, goal, 0, frozen), AACHER_ERROR);
+    EXPECT_NE(std::string(ext->last_error(a)).find("no snapshot taken"), std::string::npos) << ext->last_error(a);
+    for (aacher_agent *x : {a, twin}) store(x, episodes(4));
+    ASSERT_EQ(twin->act(twin, 1, obs, goal, 1, expected, nullptr), AACHER_OK);
+    ASSERT_EQ(ext->take(a), AACHER_OK);
+    ASSERT_EQ(a->train(a, 5), AACHER_OK);
+    ASSERT_EQ(ext->act(a, 1, obs, goal, 1, frozen), AACHER_OK) << ext->last_error(a);
+    EXPECT_EQ(std::vector<float>(frozen, frozen + 2), std::vector<float>(expected, expected + 2));
+    ASSERT_EQ(ext->act(a, 1, obs, goal, 0, frozen), AACHER_OK);
+    ASSERT_EQ(a->act(a, 1, obs, goal, 0, now, nullptr), AACHER_OK);
+    EXPECT_NE(std::vector<float>(frozen, frozen + 2), std::vector<float>(now, now + 2));  // train() moved on
+    a->destroy(a);
+    twin->destroy(twin);
+  }
+}
+
 TEST(Plugin, UsesTheHostCollectiveWhenPresent) {
   FakeHost host;
   TwoIdenticalWorkers workers;

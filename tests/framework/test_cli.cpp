@@ -36,7 +36,7 @@ std::string write_file(const std::string &name, const std::string &text) {
 TEST(Cli, VersionHelpAndUsageErrors) {
   CliRun r = aacher("--version");
   EXPECT_EQ(r.code, 0) << r.out;
-  EXPECT_THAT(r.out, HasSubstr("plugin ABI 1.1.0"));
+  EXPECT_THAT(r.out, HasSubstr("plugin ABI 1.2.0"));
   EXPECT_EQ(aacher("").code, 2);                // a subcommand is required
   EXPECT_EQ(aacher("frobnicate").code, 2);
   EXPECT_EQ(aacher("train --threads 0 x.yaml").code, 2);
@@ -73,7 +73,7 @@ TEST(Cli, PluginsJsonListsLoadedAndRefused) {
 TEST(Cli, PluginsText) {
   const CliRun r = aacher("plugins", FW_GOOD);
   ASSERT_EQ(r.code, 0) << r.out;
-  EXPECT_THAT(r.out, HasSubstr(std::string(FW_GOOD) + ": loaded (ABI 1.1.0)"));
+  EXPECT_THAT(r.out, HasSubstr(std::string(FW_GOOD) + ": loaded (ABI 1.2.0)"));
   EXPECT_THAT(r.out, HasSubstr("env TestGoal 1.2.3: test fixture"));
   EXPECT_THAT(r.out, HasSubstr("reward_type"));
   EXPECT_THAT(r.out, HasSubstr("one of: sparse, dense"));

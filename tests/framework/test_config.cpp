@@ -223,7 +223,7 @@ TEST_F(Config, ExplicitPluginFile) {
   EXPECT_THAT(rc.yaml, HasSubstr(std::string("plugin: ") + FW_GOOD_COPY));
   EXPECT_THAT(error_of(ph, std::string("env:\n  id: TestGoal\n  plugin: ") + FW_WRONG_ABI + "\nagent:\n  id: TestAgent\n"),
               HasSubstr("exp.yaml:3: env.plugin: cannot use plugin '" + std::string(FW_WRONG_ABI) +
-                        "': built against AACHER ABI 99.0.0 but this host has ABI 1.1.0"));
+                        "': built against AACHER ABI 99.0.0 but this host has ABI 1.2.0"));
   EXPECT_THAT(error_of(ph, std::string("env:\n  id: Nope\n  plugin: ") + FW_GOOD + "\nagent:\n  id: TestAgent\n"),
               HasSubstr("has no descriptor 'Nope'"));
 }

@@ -43,7 +43,7 @@ TEST(PluginHost, RefusesWrongAbiNamingFileAndBothVersions) {
   EXPECT_FALSE(lib.loaded);
   EXPECT_THAT(lib.path, HasSubstr(file_name(FW_WRONG_ABI)));
   EXPECT_THAT(lib.reason, HasSubstr("99.0.0"));
-  EXPECT_THAT(lib.reason, HasSubstr("1.1.0"));
+  EXPECT_THAT(lib.reason, HasSubstr("1.2.0"));
   EXPECT_THAT(lib.reason, HasSubstr("major"));
   EXPECT_TRUE(lib.descriptors.empty());
 }

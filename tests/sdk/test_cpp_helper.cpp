@@ -250,6 +250,49 @@ TEST(CppHelper, TerminalEpisodesExtension) {
   a->destroy(a);
 }
 
+namespace {
+
+// With `snapshot` it offers the policy snapshot; its act() writes the snapshot's count, or throws before take().
+struct Snapshotting : ThrowingAgent {
+  bool snapshot = false;
+  int taken = 0;
+  bool has_policy_snapshot() const override { return snapshot; }
+  void take_policy_snapshot() override { ++taken; }
+  void act_with_snapshot(uint32_t n, const float *, const float *, bool explore, float *action) override {
+    if (taken == 0) throw std::logic_error("no snapshot taken");
+    for (uint32_t k = 0; k < n; ++k) action[k] = float(taken) + (explore ? 0.5f : 0.0f);
+  }
+};
+
+}  // namespace
+
+// The policy snapshot extension is offered exactly when the agent has one; its failures go to its own
+// last_error(), so a rollout thread never writes the message of the call running beside it.
+TEST(CppHelper, PolicySnapshotExtension) {
+  aacher_agent *a = sdk::detail::wrap_agent(std::make_unique<Snapshotting>(), &kDesc);
+  EXPECT_EQ(a->get_extension(a, AACHER_POLICY_SNAPSHOT_EXTENSION), nullptr);
+  a->destroy(a);
+  auto with = std::make_unique<Snapshotting>();
+  with->snapshot = true;
+  a = sdk::detail::wrap_agent(std::move(with), &kDesc);
+  EXPECT_EQ(a->get_extension(a, AACHER_TERMINAL_EPISODES_EXTENSION), nullptr);
+  const auto *ext = static_cast<const aacher_policy_snapshot *>(a->get_extension(a, AACHER_POLICY_SNAPSHOT_EXTENSION));
+  ASSERT_NE(ext, nullptr);
+  const float obs[2] = {}, goal[2] = {};
+  float action[2] = {};
+  EXPECT_EQ(a->train(a, 1), AACHER_OUT_OF_MEMORY);
+  EXPECT_EQ(ext->act(a, 2, obs, goal, 0, action), AACHER_ERROR);
+  EXPECT_STREQ(ext->last_error(a), "no snapshot taken");
+  EXPECT_STREQ(a->last_error(a), "out of memory");  // the instance's message is untouched
+  EXPECT_EQ(ext->act(a, 2, nullptr, goal, 0, action), AACHER_INVALID_ARGUMENT);
+  ASSERT_EQ(ext->take(a), AACHER_OK);
+  ASSERT_EQ(ext->act(a, 2, obs, goal, 1, action), AACHER_OK);
+  EXPECT_STREQ(ext->last_error(a), "");
+  EXPECT_EQ(action[0], 1.5f);
+  EXPECT_EQ(action[1], 1.5f);
+  a->destroy(a);
+}
+
 TEST(CppHelper, GoalSpacesDescribeFlatTensorsAndABoundedAction) {
   const sdk::GoalSpaces spaces(25, 3, 4, 1.5f, 50);
   const aacher_env_spec &s = spaces.spec();

@@ -113,14 +113,15 @@ Learner::Learner(std::string agent_id, const LearnerConfig &config, const EnvSha
 
 Learner::~Learner() = default;
 
-void Learner::normalise_og(const float *o, const float *g, float *dst) const {
+void Learner::normalise_og(const Normaliser &os, const Normaliser &gs, const float *o, const float *g,
+                           float *dst) const {
   // Raw clip first (baselines' _preprocess_og), then normalise in place (element-wise, so in place is safe).
   const uint32_t O = env_.obs_dim, G = env_.goal_dim;
   const float c = cfg_.clip_obs;
   for (uint32_t i = 0; i < O; ++i) dst[i] = std::clamp(o[i], -c, c);
   for (uint32_t i = 0; i < G; ++i) dst[O + i] = std::clamp(g[i], -c, c);
-  o_stats_.normalise(dst, dst);
-  g_stats_.normalise(dst + O, dst + O);
+  os.normalise(dst, dst);
+  gs.normalise(dst + O, dst + O);
 }
 
 void Learner::allreduce(AlignedFloats &v) const {
@@ -136,32 +137,39 @@ void Learner::allreduce(AlignedFloats &v) const {
 // ------------------------------------------------------------------------------------------------------
 // Acting
 
-void Learner::act(uint32_t n, const float *obs, const float *goal, bool explore, float *action, float *q) {
-  if (n == 0) return;
-  Timer timer(&times_.act);
-  Work &w = *w_;
+void Learner::grow(ActBuffers &b, uint32_t n) const {
+  if (n <= b.cap) return;
+  const size_t Ia = env_.obs_dim + env_.goal_dim, Ic = Ia + env_.action_dim;
+  b.cap = n;
+  b.in.assign(Ia * n, 0.0f);
+  b.cin.assign(Ic * n, 0.0f);
+  b.u.assign(size_t(env_.action_dim) * n, 0.0f);
+  b.actor_tr = actor_.make_trace(n);
+  b.critic_tr = critic_.make_trace(n);
+}
+
+void Learner::act_actors(const float *actors, const Normaliser &os, const Normaliser &gs, ActBuffers &b,
+                         ThreadPool *pool, uint32_t n, const float *obs, const float *goal, bool explore,
+                         float *action) {
   const uint32_t O = env_.obs_dim, G = env_.goal_dim, A = env_.action_dim;
-  const size_t Ia = O + G, Ic = O + G + A;
-  const uint32_t D = cfg_.actors, P = cfg_.critics;
-  if (n > w.act_cap) {  // grows to the largest n seen, then stays
-    w.act_cap = n;
-    w.act_in.assign(Ia * n, 0.0f);
-    w.act_cin.assign(Ic * n, 0.0f);
-    w.act_u.assign(size_t(A) * n, 0.0f);
-    w.act_actor_tr = actor_.make_trace(n);
-    w.act_critic_tr = critic_.make_trace(n);
-  }
-  for (uint32_t b = 0; b < n; ++b) normalise_og(obs + size_t(b) * O, goal + size_t(b) * G, &w.act_in[b * Ia]);
-  pool_.run(D, [&](size_t i) { actor_.forward(uint32_t(i), actor_p_.data(), w.act_in.data(), n, w.act_actor_tr); });
+  const size_t Ia = O + G;
+  const uint32_t D = cfg_.actors;
+  grow(b, n);
+  for (uint32_t k = 0; k < n; ++k) normalise_og(os, gs, obs + size_t(k) * O, goal + size_t(k) * G, &b.in[k * Ia]);
+  auto forward = [&](size_t i) { actor_.forward(uint32_t(i), actors, b.in.data(), n, b.actor_tr); };
+  if (pool)
+    pool->run(D, forward);
+  else
+    for (uint32_t i = 0; i < D; ++i) forward(i);
   const float mu = cfg_.max_u;
-  std::fill(w.act_u.begin(), w.act_u.begin() + size_t(A) * n, 0.0f);
+  std::fill(b.u.begin(), b.u.begin() + size_t(A) * n, 0.0f);
   for (uint32_t i = 0; i < D; ++i) {
-    const float *out = actor_.output(i, w.act_actor_tr);
-    for (size_t k = 0; k < size_t(A) * n; ++k) w.act_u[k] += mu * std::tanh(out[k]);
+    const float *out = actor_.output(i, b.actor_tr);
+    for (size_t k = 0; k < size_t(A) * n; ++k) b.u[k] += mu * std::tanh(out[k]);
   }
-  for (size_t k = 0; k < size_t(A) * n; ++k) w.act_u[k] /= float(D);
-  for (uint32_t b = 0; b < n; ++b) {
-    float *u = &w.act_u[size_t(b) * A];
+  for (size_t k = 0; k < size_t(A) * n; ++k) b.u[k] /= float(D);
+  for (uint32_t s = 0; s < n; ++s) {
+    float *u = &b.u[size_t(s) * A];
     if (explore) {
       for (uint32_t k = 0; k < A; ++k) u[k] = std::clamp(u[k] + cfg_.noise_eps * mu * explore_rng_.normal(), -mu, mu);
       if (explore_rng_.uniform() < cfg_.random_eps)
@@ -169,20 +177,47 @@ void Learner::act(uint32_t n, const float *obs, const float *goal, bool explore,
     }
     for (uint32_t k = 0; k < A; ++k) {
       u[k] = std::clamp(u[k], env_.action_low[k], env_.action_high[k]);
-      action[size_t(b) * A + k] = u[k];
+      action[size_t(s) * A + k] = u[k];
     }
   }
+}
+
+void Learner::act(uint32_t n, const float *obs, const float *goal, bool explore, float *action, float *q) {
+  if (n == 0) return;
+  Timer timer(&times_.act);
+  ActBuffers &b = w_->act;
+  act_actors(actor_p_.data(), o_stats_, g_stats_, b, &pool_, n, obs, goal, explore, action);
   if (!q) return;
-  for (uint32_t b = 0; b < n; ++b) {
-    std::copy_n(&w.act_in[b * Ia], Ia, &w.act_cin[b * Ic]);
-    for (uint32_t k = 0; k < A; ++k) w.act_cin[b * Ic + Ia + k] = w.act_u[size_t(b) * A + k] / mu;
+  const uint32_t A = env_.action_dim, P = cfg_.critics;
+  const size_t Ia = env_.obs_dim + env_.goal_dim, Ic = Ia + A;
+  const float mu = cfg_.max_u;
+  for (uint32_t s = 0; s < n; ++s) {
+    std::copy_n(&b.in[s * Ia], Ia, &b.cin[s * Ic]);
+    for (uint32_t k = 0; k < A; ++k) b.cin[s * Ic + Ia + k] = b.u[size_t(s) * A + k] / mu;
   }
-  pool_.run(P, [&](size_t j) { critic_.forward(uint32_t(j), critic_p_.data(), w.act_cin.data(), n, w.act_critic_tr); });
-  for (uint32_t b = 0; b < n; ++b) {
-    float s = 0.0f;
-    for (uint32_t j = 0; j < P; ++j) s += critic_.output(j, w.act_critic_tr)[b];
-    q[b] = s / float(P);
+  pool_.run(P, [&](size_t j) { critic_.forward(uint32_t(j), critic_p_.data(), b.cin.data(), n, b.critic_tr); });
+  for (uint32_t s = 0; s < n; ++s) {
+    float sum = 0.0f;
+    for (uint32_t j = 0; j < P; ++j) sum += critic_.output(j, b.critic_tr)[s];
+    q[s] = sum / float(P);
   }
+}
+
+void Learner::take_snapshot() {
+  Work &w = *w_;
+  w.snap_actors = actor_p_;
+  w.snap_o = o_stats_;
+  w.snap_g = g_stats_;
+  w.snap_taken = true;
+}
+
+void Learner::act_snapshot(uint32_t n, const float *obs, const float *goal, bool explore, float *action) {
+  Work &w = *w_;
+  if (!w.snap_taken) throw std::logic_error("act with the policy snapshot: no snapshot taken yet");
+  if (n == 0) return;
+  // On the calling thread: the pool belongs to train(), which may be running beside it.
+  Timer timer(&times_.snapshot_act);
+  act_actors(w.snap_actors.data(), w.snap_o, w.snap_g, w.snap_act, nullptr, n, obs, goal, explore, action);
 }
 
 // ------------------------------------------------------------------------------------------------------
@@ -253,8 +288,8 @@ void Learner::prepare_inputs(const Batch &batch) {
   const float inv_mu = 1.0f / cfg_.max_u;
   for (uint32_t b = 0; b < n; ++b) {
     float *a1 = &w.actor_in[b * Ia], *a2 = &w.actor_in2[b * Ia];
-    normalise_og(&batch.o[size_t(b) * O], &batch.g[size_t(b) * G], a1);
-    normalise_og(&batch.o2[size_t(b) * O], &batch.g[size_t(b) * G], a2);
+    normalise_og(o_stats_, g_stats_, &batch.o[size_t(b) * O], &batch.g[size_t(b) * G], a1);
+    normalise_og(o_stats_, g_stats_, &batch.o2[size_t(b) * O], &batch.g[size_t(b) * G], a2);
     float *c1 = &w.critic_in[b * Ic], *c2 = &w.critic_in[(n + b) * Ic], *t = &w.target_critic_in[b * Ic];
     std::copy_n(a1, Ia, c1);
     std::copy_n(a1, Ia, c2);

@@ -10,6 +10,12 @@
 
 namespace aacher::learning {
 
+struct Learner::ActBuffers {
+  uint32_t cap = 0;
+  AlignedFloats in, cin, u;  // normalised (o, g); the same with the action / max_u (for q); the actions
+  EnsembleMlp::Trace actor_tr, critic_tr;
+};
+
 struct Learner::Work {
   uint32_t B;  // batch_size
   Batch batch;
@@ -23,10 +29,12 @@ struct Learner::Work {
   AlignedFloats critic_du;              // per critic action_dim x B: dActorLoss / d(u / max_u)
   AlignedFloats dubar;                  // B x action_dim
   std::unique_ptr<std::atomic<uint32_t>[]> critic_passes;  // backward passes finished per critic
-  // act(), grown to the largest n seen.
-  uint32_t act_cap = 0;
-  AlignedFloats act_in, act_cin, act_u;
-  EnsembleMlp::Trace act_actor_tr, act_critic_tr;
+  // act() and the snapshot's act(), each grown to the largest n seen.
+  ActBuffers act, snap_act;
+  // The policy snapshot: actors and normalisers as take_snapshot() found them.
+  AlignedFloats snap_actors;
+  Normaliser snap_o, snap_g;
+  bool snap_taken = false;
   // store_episodes(): the normaliser's HER samples.
   Batch norm_batch;
 };

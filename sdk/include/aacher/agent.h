@@ -99,6 +99,29 @@ typedef struct aacher_terminal_episodes {
 } aacher_terminal_episodes;
 
 /* ------------------------------------------------------------------------------------------------ */
+/* Agent extension "aacher.policy_snapshot/1": a frozen copy of the exploring policy that acts while the agent
+ * trains, so a host can collect the next cycle's episodes on one core while the other runs train().
+ *
+ * take() copies what act() uses now (the actors and the observation/goal normalisers) into the snapshot; act()
+ * then acts with that copy and the agent's exploration stream, whatever train() or update_targets() change
+ * meanwhile. Threading: act() may run on another thread while this instance runs train() or update_targets(),
+ * and only those; take() and act() are never called concurrently with each other or with any other function of
+ * the instance. A failed call's message is this table's last_error(), not the instance's (so the two threads
+ * never write one message). */
+
+#define AACHER_POLICY_SNAPSHOT_EXTENSION "aacher.policy_snapshot/1"
+
+typedef struct aacher_policy_snapshot {
+  /* [instance] Freezes the current policy into the snapshot. */
+  aacher_status (*take)(aacher_agent *self);
+  /* As the agent's act() without q, with the snapshot's policy (take() first). */
+  aacher_status (*act)(aacher_agent *self, uint32_t n, const float *obs, const float *goal, int32_t explore,
+                       float *action);
+  /* The message of this table's last failed call, "" if none. Valid until its next call. */
+  const char *(*last_error)(const aacher_agent *self);
+} aacher_policy_snapshot;
+
+/* ------------------------------------------------------------------------------------------------ */
 /* Host extension "aacher.collective/1": present when the host runs as one of several workers (MPI ranks).
  * An agent that finds it sums gradients and normaliser statistics over all workers. */
 

@@ -23,7 +23,7 @@ extern "C" {
 /* ABI version. A library whose major differs from the host's is refused; minor is additive only
  * (new interface ids, new extensions), so a host accepts any minor. */
 #define AACHER_ABI_MAJOR 1
-#define AACHER_ABI_MINOR 1
+#define AACHER_ABI_MINOR 2
 #define AACHER_ABI_PATCH 0
 
 #if defined(_WIN32)

@@ -170,6 +170,12 @@ class Agent {
     (void)terminated;
     store_episodes(n, episodes);
   }
+  // An agent that can act with a frozen copy of its exploring policy while it trains returns true here; the
+  // helper then offers AACHER_POLICY_SNAPSHOT_EXTENSION: take_policy_snapshot() freezes the policy,
+  // act_with_snapshot() acts with it (on another thread, while train() or update_targets() run).
+  virtual bool has_policy_snapshot() const { return false; }
+  virtual void take_policy_snapshot() {}
+  virtual void act_with_snapshot(uint32_t, const float *, const float *, bool, float *) {}
   virtual void train(uint32_t batches) = 0;
   virtual void update_targets() = 0;
   virtual std::vector<std::pair<std::string, double>> metrics() = 0;
@@ -325,8 +331,10 @@ inline aacher_env *wrap_env(std::unique_ptr<Env> impl, const aacher_descriptor *
 struct AgentBox {
   aacher_agent table{};
   aacher_terminal_episodes terminal{};
+  aacher_policy_snapshot snapshot{};
   std::unique_ptr<Agent> impl;
   std::string error;
+  std::string snapshot_error;  // the snapshot table's own message: its act() runs beside another call
   std::vector<std::pair<std::string, double>> metric_values;
   std::vector<aacher_metric> metric_view;
 };
@@ -401,13 +409,31 @@ inline aacher_agent *wrap_agent(std::unique_ptr<Agent> impl, const aacher_descri
       a.store_terminal_episodes(n, eps, terminated);
     });
   };
+  box->snapshot.take = [](aacher_agent *self) {
+    AgentBox *b = agent_box(self);
+    return guard(b->snapshot_error, [&] { b->impl->take_policy_snapshot(); });
+  };
+  box->snapshot.act = [](aacher_agent *self, uint32_t n, const float *obs, const float *goal, int32_t explore,
+                         float *action) {
+    AgentBox *b = agent_box(self);
+    return guard(b->snapshot_error, [&] {
+      if (n > 0 && (!obs || !goal || !action)) throw Error(AACHER_INVALID_ARGUMENT, "act: NULL argument");
+      b->impl->act_with_snapshot(n, obs, goal, explore != 0, action);
+    });
+  };
+  box->snapshot.last_error = [](const aacher_agent *self) noexcept {
+    return self ? agent_box(self)->snapshot_error.c_str() : "";
+  };
   t.get_extension = [](const aacher_agent *self, const char *id) -> const void * {
     AgentBox *b = agent_box(self);
     const void *ext = nullptr;
     if (id) guard_keep(b->error, [&] {
-      ext = std::strcmp(id, AACHER_TERMINAL_EPISODES_EXTENSION) == 0 && b->impl->takes_terminal()
-                ? &b->terminal
-                : b->impl->extension(id);
+      if (std::strcmp(id, AACHER_TERMINAL_EPISODES_EXTENSION) == 0 && b->impl->takes_terminal())
+        ext = &b->terminal;
+      else if (std::strcmp(id, AACHER_POLICY_SNAPSHOT_EXTENSION) == 0 && b->impl->has_policy_snapshot())
+        ext = &b->snapshot;
+      else
+        ext = b->impl->extension(id);
     });
     return ext;
   };

@@ -71,9 +71,11 @@ struct Losses {
 };
 
 // Seconds spent, since the last take_times(): in act(), storing episodes (copies and checks), updating the
-// normalisers (their HER samples included), sampling training batches, and the updates themselves.
+// normalisers (their HER samples included), sampling training batches, the updates themselves, and in
+// act_snapshot().
 struct Times {
   double act = 0, store = 0, normaliser = 0, sample = 0, update = 0;
+  double snapshot_act = 0;  // in act_snapshot()
 };
 
 class Learner {
@@ -86,6 +88,11 @@ class Learner {
 
   // n states (row-major) -> n actions; q (n values, may be null) gets Q at the returned action.
   void act(uint32_t n, const float *obs, const float *goal, bool explore, float *action, float *q);
+  // Freezes the actors and normalisers act() uses now; act_snapshot() then acts with that copy (and the
+  // exploration stream), on the calling thread, and may run while another thread runs train() or
+  // update_targets(). Throws std::logic_error before the first take_snapshot().
+  void take_snapshot();
+  void act_snapshot(uint32_t n, const float *obs, const float *goal, bool explore, float *action);
   // Stores the episodes and updates the normalisers from HER samples of each (steps transitions each).
   // terminated (n values, 0 or 1, or null for all 0): episode k's last step reached a terminal state.
   void store_episodes(uint32_t n, const aacher_episode *episodes, const int32_t *terminated = nullptr);
@@ -129,9 +136,16 @@ class Learner {
 
  private:
   friend class LearnerProbe;
-  struct Work;  // the buffers of acting and training, sized once (learner.cpp)
+  struct Work;        // the buffers of acting and training, sized once (learner.cpp)
+  struct ActBuffers;  // one acting path's buffers
 
-  void normalise_og(const float *o, const float *g, float *dst) const;
+  void normalise_og(const Normaliser &os, const Normaliser &gs, const float *o, const float *g, float *dst) const;
+  void grow(ActBuffers &b, uint32_t n) const;
+  // The mean action of n states from `actors` (flat parameters) and the normalisers given, with exploration
+  // and the env's bounds, into `action`; b.in keeps the normalised inputs, b.u the actions. pool null: on this
+  // thread.
+  void act_actors(const float *actors, const Normaliser &os, const Normaliser &gs, ActBuffers &b, ThreadPool *pool,
+                  uint32_t n, const float *obs, const float *goal, bool explore, float *action);
   void prepare_inputs(const Batch &batch);
   void forward_all(uint32_t n);
   Losses losses_from_forward(const Batch &batch, bool fill_douts);
