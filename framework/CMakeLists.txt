@@ -29,6 +29,7 @@ set(AACHER_HOST_SOURCES
   src/run/test_episodes.cpp
   src/run/run_folder.cpp
   src/run/train.cpp
+  src/run/overlap.cpp
   src/run/eval.cpp
   src/run/render.cpp
   src/run/video.cpp

@@ -69,10 +69,12 @@ struct Plugins {
   }
 };
 
-// Resolved settings from a schema's defaults plus overrides (numbers; bools as 0/1).
+// Resolved settings from a schema's defaults plus overrides (numbers, bools as 0/1; strings apart).
 class SettingsFor {
  public:
-  SettingsFor(const aacher_param *params, uint32_t n, const std::map<std::string, double> &set) {
+  SettingsFor(const aacher_param *params, uint32_t n, const std::map<std::string, double> &set,
+              const std::map<std::string, std::string> &strings = {})
+      : strings_(strings) {
     for (uint32_t k = 0; k < n; ++k) {
       aacher_setting s{params[k].key, params[k].default_value};
       auto it = set.find(params[k].key);
@@ -81,9 +83,16 @@ class SettingsFor {
         if (s.value.type == AACHER_PARAM_INT) s.value.i = static_cast<int64_t>(it->second);
         if (s.value.type == AACHER_PARAM_FLOAT) s.value.f = it->second;
       }
+      auto st = strings_.find(params[k].key);
+      if (st != strings_.end() && s.value.type == AACHER_PARAM_STRING) s.value.s = st->second.c_str();
       items_.push_back(s);
     }
-    for (const auto &[key, v] : set) {
+    for (const auto &key : [&] {
+           std::vector<std::string> keys;
+           for (const auto &[k, v] : set) keys.push_back(k);
+           for (const auto &[k, v] : strings_) keys.push_back(k);
+           return keys;
+         }()) {
       bool known = false;
       for (const auto &s : items_) known = known || key == s.key;
       if (!known) throw std::runtime_error("test sets unknown key " + key);
@@ -93,6 +102,7 @@ class SettingsFor {
   const aacher_settings *view() const { return &view_; }
 
  private:
+  std::map<std::string, std::string> strings_;  // owns the string values items_ point at
   std::vector<aacher_setting> items_;
   aacher_settings view_{};
 };
@@ -126,6 +136,7 @@ struct Experiment {
   HardwareInputs hw_in;                  // evaluate, test_episodes, share, max_failed_episodes
   std::map<std::string, double> train_set = {{"epochs", 3},         {"cycles", 3},        {"episodes_per_cycle", 2},
                                              {"batches_per_cycle", 4}, {"test_episodes", 3}};
+  std::map<std::string, std::string> train_strings;  // e.g. {"schedule", "overlapped"}
   std::string yaml = "seed: 7\nrun_dir: somewhere\nenv:\n  id: ExpPoint\n";
 
   int train(bool resume = false) { return with_inputs([&](const ExperimentInputs &in) { return run_train(in, resume); }); }
@@ -141,7 +152,8 @@ struct Experiment {
     const aacher_descriptor *ed = p.desc(eid), *ad = p.desc(aid);
     const SettingsFor es(ed->params, ed->param_count, env_set), as(ad->params, ad->param_count, agent_set);
     const SettingsFor hs(ed->params, ed->param_count, hw_set);
-    const SettingsFor ts(train_params().data(), static_cast<uint32_t>(train_params().size()), train_set);
+    const SettingsFor ts(train_params().data(), static_cast<uint32_t>(train_params().size()), train_set,
+                         train_strings);
     ExperimentInputs in;
     in.run_dir = run_dir;
     in.resolved_yaml = yaml;
@@ -417,7 +429,8 @@ TEST(Rollout, OneOrThreeThreadsGiveIdenticalEpisodes) {
     auto batch = make_batch("ExpPoint", 5, threads, {{"step_delay_us", 50}});
     AgentPtr agent;
     std::string error;
-    agent.a = create<aacher_agent>("ExpLinear", SettingsFor(Plugins::get().desc("ExpLinear")->params, 4, {}), error);
+    const aacher_descriptor *linear = Plugins::get().desc("ExpLinear");
+    agent.a = create<aacher_agent>("ExpLinear", SettingsFor(linear->params, linear->param_count, {}), error);
     ASSERT_TRUE(agent.a) << error;
     setup_agent(agent.a, batch->layout(), 11);
     std::vector<uint64_t> seeds = {1, 2, 3, 4, 5};
@@ -559,6 +572,77 @@ TEST(Train, RolloutThreadsDoNotChangeResults) {
   ASSERT_EQ(a.train(), 0);
   ASSERT_EQ(b.train(), 0);
   EXPECT_EQ(reproducible(progress_of(a.run_dir)), reproducible(progress_of(b.run_dir)));
+}
+
+// train.schedule: overlapped. The agent counts the snapshot acts that ran while its train() did: the next cycle's
+// rollouts really run beside the batches (train sleeps 3 ms per batch, a step 1 ms: every cycle but the epoch's
+// last has 12 ms of both). The results are reproducible, differ from the exact schedule's (older policy, the
+// snapshot's own noise), and a resumed run ends as an uninterrupted one.
+TEST(Train, OverlappedScheduleRollsOutBesideTrainReproduciblyAndResumes) {
+  Experiment a;
+  a.agent_set = {{"snapshot", 1}, {"train_sleep_us", 3000}};
+  a.env_set = {{"step_delay_us", 1000}};
+  a.train_strings = {{"schedule", "overlapped"}};
+  a.train_set["epochs"] = 4;
+  Experiment b = a, exact = a, cut = a;
+  a.run_dir = work_dir("a");
+  b.run_dir = work_dir("b");
+  exact.run_dir = work_dir("exact");
+  exact.train_strings.clear();
+  ASSERT_EQ(a.train(), 0);
+  ASSERT_EQ(b.train(), 0);
+  ASSERT_EQ(exact.train(), 0);
+  const CsvTable t = progress_of(a.run_dir);
+  EXPECT_GT(std::stod(t.rows.back()[column(t, "stats/acts_beside_train")]), 0);
+  // That count depends on thread timing; every other column must not.
+  auto results = [](const std::string &run_dir) {
+    CsvTable t = progress_of(run_dir);
+    const size_t c = column(t, "stats/acts_beside_train");
+    t.header.erase(t.header.begin() + long(c));
+    for (auto &row : t.rows) row.erase(row.begin() + long(c));
+    return reproducible(t);
+  };
+  EXPECT_GT(std::stod(t.rows.back()[column(t, "time/overlap_s")]), 0);
+  EXPECT_EQ(t.rows.back()[column(t, "train/episode")], "24");  // 4 epochs x 3 cycles x 2 episodes, none lost
+  EXPECT_EQ(t.rows.back()[column(t, "buffer/transitions")], std::to_string(24 * 12));
+  EXPECT_EQ(t.rows.back()[column(t, "stats/target_updates")], "12");
+  EXPECT_EQ(results(a.run_dir), results(b.run_dir));
+  EXPECT_NE(results(a.run_dir), results(exact.run_dir));
+  const CsvTable e = progress_of(exact.run_dir);
+  EXPECT_EQ(std::find(e.header.begin(), e.header.end(), "time/overlap_s"), e.header.end());
+
+  // Resumed from epoch 2's checkpoint, as after a kill during epoch 3.
+  cut.run_dir = work_dir("cut");
+  fs::copy(a.run_dir, cut.run_dir, fs::copy_options::recursive);
+  fs::remove(fs::path(checkpoints_dir(cut.run_dir)) / "epoch_0003.state");
+  aacher::write_file_atomic((fs::path(checkpoints_dir(cut.run_dir)) / "latest").string(), "epoch_0002\n");
+  ASSERT_EQ(cut.train(true), 0);
+  EXPECT_EQ(results(cut.run_dir), results(a.run_dir));
+}
+
+TEST(Train, OverlappedScheduleRefusedWithoutTheSnapshotOrWithAHardwareShare) {
+  Experiment plain;
+  plain.run_dir = work_dir("plain");
+  plain.train_strings = {{"schedule", "overlapped"}};
+  std::string err;
+  EXPECT_EQ(capture_stderr([&] { return plain.train(); }, err), 2);
+  EXPECT_NE(err.find("train.schedule: overlapped needs the agent's 'aacher.policy_snapshot/1' extension, which "
+                     "agent 'ExpLinear' does not offer"),
+            std::string::npos)
+      << err;
+  EXPECT_FALSE(fs::exists(fs::path(plain.run_dir) / "progress.csv"));
+  EXPECT_FALSE(fs::exists(fs::path(plain.run_dir) / "config.yaml"));
+
+  Experiment hw;
+  hw.run_dir = work_dir("hw");
+  hw.agent_set = {{"snapshot", 1}};
+  hw.train_strings = {{"schedule", "overlapped"}};
+  hw.hardware = true;
+  hw.hw_in.share = 0.5;
+  EXPECT_EQ(capture_stderr([&] { return hw.train(); }, err), 2);
+  EXPECT_NE(err.find("train.schedule: overlapped cannot collect hardware episodes (hardware.share > 0)"),
+            std::string::npos)
+      << err;
 }
 
 TEST(Train, ResumeFromAnEarlierCheckpointGivesTheSameCsv) {

@@ -4,7 +4,9 @@
 //   ExpLinear  a tiny learning agent: it fits a linear model D of the goal displacement per action (SGD on
 //              transitions drawn from its replay with its own RNG) and acts with a = clip(k D^T (g - ag)) plus
 //              Gaussian noise when exploring. Its whole state (D, RNG, loss sums, replay) is saved and loaded,
-//              so save/load/resume are exercised for real.
+//              so save/load/resume are exercised for real. With `snapshot` it offers the policy snapshot
+//              extension (its own noise stream) and counts the snapshot acts that ran while train() did.
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -131,7 +133,7 @@ class Linear : public aacher::sdk::Agent {
  public:
   Linear(const aacher::sdk::Settings &s)
       : noise_(s.get_float("noise")), lr_(s.get_float("lr")), batch_(s.get_int("batch")),
-        train_sleep_us_(s.get_int("train_sleep_us")) {}
+        train_sleep_us_(s.get_int("train_sleep_us")), snapshot_(s.get_bool("snapshot")) {}
 
   void setup(const aacher_agent_setup &s) override {
     O_ = s.obs_dim, G_ = s.goal_dim, A_ = s.action_dim, T_ = s.max_episode_steps;
@@ -140,26 +142,43 @@ class Linear : public aacher::sdk::Agent {
     high_.assign(s.action_high, s.action_high + A_);
     env_id_ = s.env_id ? s.env_id : "";
     rng_.seed(s.seed);
+    snap_rng_.seed(s.seed ^ 0x5eedu);
     D_.assign(size_t(G_) * A_, 0.0f);
   }
 
   void act(uint32_t n, const float *obs, const float *goal, bool explore, float *action, float *q) override {
+    act_with(D_, rng_, n, obs, goal, explore, action, q);
+  }
+
+  bool has_policy_snapshot() const override { return snapshot_; }
+  void take_policy_snapshot() override {
+    snap_D_ = D_;
+    snap_taken_ = true;
+  }
+  void act_with_snapshot(uint32_t n, const float *obs, const float *goal, bool explore, float *action) override {
+    if (!snap_taken_) throw Error(AACHER_ERROR, "act with the snapshot before take()");
+    if (in_train_.load()) ++acts_beside_train_;
+    act_with(snap_D_, snap_rng_, n, obs, goal, explore, action, nullptr);
+  }
+
+  void act_with(const std::vector<float> &D, std::mt19937_64 &rng, uint32_t n, const float *obs, const float *goal,
+                bool explore, float *action, float *q) {
     for (uint32_t i = 0; i < n; ++i) {
       const float *ag = obs + size_t(i) * O_;
       const float *g = goal + size_t(i) * G_;
       float *a = action + size_t(i) * A_;
       for (uint32_t j = 0; j < A_; ++j) {
         float v = 0;
-        for (uint32_t k = 0; k < G_; ++k) v += D_[k * A_ + j] * (g[k] - ag[k]);
+        for (uint32_t k = 0; k < G_; ++k) v += D[k * A_ + j] * (g[k] - ag[k]);
         v *= 25.0f;
-        if (explore) v += float(noise_ * gauss());
+        if (explore) v += float(noise_ * gauss(rng));
         a[j] = std::clamp(v, low_[j], high_[j]);
       }
       if (q) {  // minus the distance left after the predicted move
         float s = 0;
         for (uint32_t k = 0; k < G_; ++k) {
           float moved = ag[k];
-          for (uint32_t j = 0; j < A_; ++j) moved += D_[k * A_ + j] * a[j];
+          for (uint32_t j = 0; j < A_; ++j) moved += D[k * A_ + j] * a[j];
           s += (g[k] - moved) * (g[k] - moved);
         }
         q[i] = -std::sqrt(s);
@@ -182,6 +201,12 @@ class Linear : public aacher::sdk::Agent {
   }
 
   void train(uint32_t batches) override {
+    in_train_.store(true);
+    train_batches(batches);
+    in_train_.store(false);
+  }
+
+  void train_batches(uint32_t batches) {
     const size_t row = 2 * G_ + A_, count = replay_.size() / row;
     if (count == 0) return;
     for (uint32_t b = 0; b < batches; ++b) {
@@ -213,6 +238,7 @@ class Linear : public aacher::sdk::Agent {
         {"stats/d00", D_.empty() ? 0.0 : D_[0]},
         {"buffer/transitions", double(replay_.size() / (2 * G_ + A_))},
         {"stats/target_updates", double(target_updates_)}};
+    if (snapshot_) m.push_back({"stats/acts_beside_train", double(acts_beside_train_)});
     loss_sum_ = 0;
     loss_n_ = 0;
     return m;
@@ -221,7 +247,7 @@ class Linear : public aacher::sdk::Agent {
   void save(const std::string &path, uint32_t flags) override {
     std::ostringstream o;
     o << "exp-linear 1\nenv " << env_id_ << "\ndims " << O_ << ' ' << G_ << ' ' << A_ << ' ' << T_ << "\nrng " << rng_
-      << "\nstate " << hex(loss_sum_) << ' ' << loss_n_ << ' ' << target_updates_ << "\nD";
+      << "\nsrng " << snap_rng_ << "\nstate " << hex(loss_sum_) << ' ' << loss_n_ << ' ' << target_updates_ << "\nD";
     for (float d : D_) o << ' ' << hex(d);
     const bool with_replay = flags & AACHER_SAVE_REPLAY;
     o << "\nreplay " << (with_replay ? replay_.size() : 0) << '\n';
@@ -256,9 +282,9 @@ class Linear : public aacher::sdk::Agent {
     if (env != env_id_) throw Error(AACHER_INVALID_ARGUMENT, "'" + path + "' is for env '" + env + "'");
     in >> word >> O >> G >> A >> T;
     if (O != O_ || G != G_ || A != A_ || T != T_) throw Error(AACHER_INVALID_ARGUMENT, "'" + path + "' has other shapes");
-    std::mt19937_64 rng;
+    std::mt19937_64 rng, snap_rng;
     std::string hs;
-    in >> word >> rng >> word >> hs;
+    in >> word >> rng >> word >> snap_rng >> word >> hs;
     double loss_sum = std::strtod(hs.c_str(), nullptr);
     int64_t loss_n, updates;
     in >> loss_n >> updates >> word;
@@ -269,7 +295,7 @@ class Linear : public aacher::sdk::Agent {
     std::vector<float> replay(n);
     for (float &v : replay) in >> hs, v = std::strtof(hs.c_str(), nullptr);
     if (!in) throw Error(AACHER_IO_ERROR, "'" + path + "' is malformed");
-    rng_ = rng, loss_sum_ = loss_sum, loss_n_ = loss_n, target_updates_ = updates, D_ = D, replay_ = replay;
+    rng_ = rng, snap_rng_ = snap_rng, loss_sum_ = loss_sum, loss_n_ = loss_n, target_updates_ = updates, D_ = D, replay_ = replay;
   }
 
  private:
@@ -283,17 +309,24 @@ class Linear : public aacher::sdk::Agent {
     for (unsigned char c : s) h = (h ^ c) * 1099511628211ull;
     return h;
   }
-  double gauss() {  // Box-Muller on the portable uniform
-    const double u1 = 1.0 - unit(rng_), u2 = unit(rng_);
+  static double gauss(std::mt19937_64 &rng) {  // Box-Muller on the portable uniform
+    const double u1 = 1.0 - unit(rng), u2 = unit(rng);
     return std::sqrt(-2.0 * std::log(u1)) * std::cos(6.283185307179586 * u2);
   }
 
   double noise_, lr_;
   int64_t batch_, train_sleep_us_;
+  bool snapshot_;
   uint32_t O_ = 0, G_ = 0, A_ = 0, T_ = 0;
   std::vector<float> low_, high_, D_, replay_;
   std::string env_id_;
   std::mt19937_64 rng_;
+  // The snapshot: its copy of D and its own noise stream (train() draws from rng_ meanwhile).
+  std::vector<float> snap_D_;
+  std::mt19937_64 snap_rng_;
+  bool snap_taken_ = false;
+  std::atomic<bool> in_train_{false};
+  int64_t acts_beside_train_ = 0;
   double loss_sum_ = 0;
   int64_t loss_n_ = 0, target_updates_ = 0;
 };
@@ -312,6 +345,7 @@ const aacher_param kLinearParams[] = {
     aacher::sdk::param_float("lr", 0.5, 0, 10, "SGD step size"),
     aacher::sdk::param_int("batch", 16, 1, 4096, "transitions per training batch"),
     aacher::sdk::param_int("train_sleep_us", 0, 0, 1000000, "sleep per batch, to slow a run down (microseconds)"),
+    aacher::sdk::param_bool("snapshot", false, "offer the policy snapshot extension"),
 };
 
 const aacher::sdk::Registry &registry() {
@@ -321,7 +355,7 @@ const aacher::sdk::Registry &registry() {
                 [](const aacher_host *, const aacher::sdk::Settings &s) { return std::make_unique<Point>(s); });
     reg.add_env({"ExpPlain", nullptr, nullptr, "1.0.0", "test env without the goal extension", kPointParams, std::size(kPointParams), 0},
                 [](const aacher_host *, const aacher::sdk::Settings &s) { return std::make_unique<Plain>(s); });
-    reg.add_agent({"ExpLinear", nullptr, nullptr, "1.0.0", "test agent: linear model, tiny state", kLinearParams, 4, 0},
+    reg.add_agent({"ExpLinear", nullptr, nullptr, "1.0.0", "test agent: linear model, tiny state", kLinearParams, std::size(kLinearParams), 0},
                   [](const aacher_host *, const aacher::sdk::Settings &s) { return std::make_unique<Linear>(s); });
     return reg;
   }();

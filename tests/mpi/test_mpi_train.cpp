@@ -186,6 +186,20 @@ TEST(MpiTrain, ResumeRefusesAnotherWorkerCount) {
   EXPECT_NE(r.output.find("it ran on 2 workers, this run has 1"), std::string::npos) << r.output;
 }
 
+// train.schedule: overlapped runs as one process: under MPI every rank refuses it, before the run folder changes.
+TEST(MpiTrain, OverlappedScheduleIsRefused) {
+  NEED_MPIRUN();
+  const std::string dir = work_dir("overlapped");
+  write(dir + "/c.yaml", point_config(1, "  schedule: overlapped\n"));
+  const Result r = shell(mpirun(2) + AACHER_BIN " train c.yaml", dir);
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("train.schedule: overlapped runs as one process; under MPI use schedule: exact"),
+            std::string::npos)
+      << r.output;
+  EXPECT_FALSE(fs::exists(dir + "/run/progress.csv"));
+  EXPECT_EQ(shell(AACHER_BIN " train c.yaml --set run_dir=alone", dir).status, 0);  // one process: it runs
+}
+
 TEST(MpiTrain, SyncCheckStopsWorkersThatDrift) {
   NEED_MPIRUN();
   const std::string dir = work_dir("drift");

@@ -229,7 +229,8 @@ void EnvBatch::throw_first_error(uint32_t n, const char *what) const {
                        slots_[i].error);
 }
 
-void EnvBatch::act(aacher_agent &agent, const std::vector<uint32_t> &live, bool explore, bool want_q, uint32_t t) {
+void EnvBatch::act(aacher_agent &agent, const aacher_policy_snapshot *snapshot, const std::vector<uint32_t> &live,
+                   bool explore, bool want_q, uint32_t t) {
   const GoalLayout &L = layout_;
   const uint32_t m = static_cast<uint32_t>(live.size());
   for (uint32_t k = 0; k < m; ++k) {
@@ -238,9 +239,16 @@ void EnvBatch::act(aacher_agent &agent, const std::vector<uint32_t> &live, bool 
     std::memcpy(&batch_goal_[size_t(k) * L.goal_dim], s.tensors[L.desired_goal_index].data(),
                 L.goal_dim * sizeof(float));
   }
-  if (agent.act(&agent, m, batch_obs_.data(), batch_goal_.data(), explore ? 1 : 0, batch_action_.data(),
-                want_q ? batch_q_.data() : nullptr) != AACHER_OK)
+  if (snapshot) {
+    if (snapshot->act(&agent, m, batch_obs_.data(), batch_goal_.data(), explore ? 1 : 0, batch_action_.data()) !=
+        AACHER_OK) {
+      const char *msg = snapshot->last_error ? snapshot->last_error(&agent) : nullptr;
+      throw std::runtime_error(std::string("agent snapshot act() failed: ") + message_or_none(msg));
+    }
+  } else if (agent.act(&agent, m, batch_obs_.data(), batch_goal_.data(), explore ? 1 : 0, batch_action_.data(),
+                       want_q ? batch_q_.data() : nullptr) != AACHER_OK) {
     throw std::runtime_error(agent_error(agent, "act"));
+  }
   for (size_t k = 0; k < size_t(m) * L.action_dim; ++k)
     if (!std::isfinite(batch_action_[k]))
       throw std::runtime_error("agent act() returned a non-finite action at step " + std::to_string(t));
@@ -271,8 +279,10 @@ void EnvBatch::step(const std::vector<uint32_t> &live, uint32_t t, std::vector<E
 }
 
 void EnvBatch::run(aacher_agent &agent, const std::vector<uint64_t> &seeds, bool explore, bool want_q,
-                   std::vector<Episode> &out, const std::function<void(uint32_t steps)> &on_state) {
+                   std::vector<Episode> &out, const std::function<void(uint32_t steps)> &on_state,
+                   const aacher_policy_snapshot *snapshot) {
   const uint32_t n = static_cast<uint32_t>(seeds.size());
+  if (snapshot && want_q) throw std::logic_error("EnvBatch::run: the policy snapshot gives no q");
   if (n > slots_.size())
     throw std::runtime_error("rollout of " + std::to_string(n) + " episodes on " + std::to_string(slots_.size()) +
                              " env instances");
@@ -284,7 +294,7 @@ void EnvBatch::run(aacher_agent &agent, const std::vector<uint64_t> &seeds, bool
   for (uint32_t i = 0; i < n; ++i) live[i] = i;
   for (uint32_t t = 0; t < layout_.max_episode_steps && !live.empty(); ++t) {
     t0 = Clock::now();
-    act(agent, live, explore, want_q, t);
+    act(agent, snapshot, live, explore, want_q, t);
     const auto t1 = Clock::now();
     act_s += std::chrono::duration<double>(t1 - t0).count();
     step(live, t, out);

@@ -87,10 +87,12 @@ class EnvBatch {
   // Runs one episode on each of the first seeds.size() instances (reset with seeds[i]), acting through
   // `agent` with `explore`; with want_q the act() q values are summed into Episode::q_sum. out is resized to
   // seeds.size(). `on_state`, when given, is called on this thread after the resets (with 0) and after each
-  // step of the live instances (with the steps done), e.g. to draw them. Throws EnvFailure with the env's message
+  // step of the live instances (with the steps done), e.g. to draw them. With `snapshot` (not with want_q) the
+  // actions come from the agent's policy snapshot instead of act(). Throws EnvFailure with the env's message
   // when a reset or step fails, std::runtime_error with the agent's when act() does.
   void run(aacher_agent &agent, const std::vector<uint64_t> &seeds, bool explore, bool want_q,
-           std::vector<Episode> &out, const std::function<void(uint32_t steps)> &on_state = nullptr);
+           std::vector<Episode> &out, const std::function<void(uint32_t steps)> &on_state = nullptr,
+           const aacher_policy_snapshot *snapshot = nullptr);
 
   // Seconds run() spent in the agent's act() and in the envs' reset and step (wall clock, summed over calls).
   double act_s = 0, env_s = 0;
@@ -108,7 +110,8 @@ class EnvBatch {
   // The steps of run(): reset the first seeds.size() instances; one batched act() for the live ones; one step
   // of each live instance on the pool; the first instance's error as an exception.
   void start(const std::vector<uint64_t> &seeds, std::vector<Episode> &out);
-  void act(aacher_agent &agent, const std::vector<uint32_t> &live, bool explore, bool want_q, uint32_t t);
+  void act(aacher_agent &agent, const aacher_policy_snapshot *snapshot, const std::vector<uint32_t> &live,
+           bool explore, bool want_q, uint32_t t);
   void step(const std::vector<uint32_t> &live, uint32_t t, std::vector<Episode> &out);
   void throw_first_error(uint32_t n, const char *what) const;
 

@@ -10,6 +10,7 @@
 #include "aacher/file_io.hpp"
 #include "common/log.hpp"
 #include "run/checkpoint.hpp"
+#include "run/overlap.hpp"
 #include "run/train.hpp"
 
 namespace fs = std::filesystem;
@@ -182,6 +183,9 @@ void open_run(TrainRun &run, bool resume) {
       log_warn("--resume: '" + run.run_dir + "' has no complete checkpoint; starting from epoch 0");
   }
   start_session(run.in, run.cfg, run.w, run.s);
+  if (run.cfg.overlapped)  // refused before anything in the folder changes
+    run.snapshot = &policy_snapshot(*run.s.agent, run.in.agent_id, run.w,
+                                    !run.in.hardware.env_id.empty() && run.in.hardware.share > 0);
   if (!candidates.empty())
     resume_from(run, candidates, csv_path);
   else if (run.w.writes())

@@ -11,6 +11,7 @@
 #include "common/log.hpp"
 #include "common/text.hpp"
 #include "run/checkpoint.hpp"
+#include "run/overlap.hpp"
 #include "run/train.hpp"
 
 namespace fs = std::filesystem;
@@ -29,6 +30,7 @@ struct EpochStats {
   double rollout_s = 0, train_s = 0;
   double store_s = 0;           // in store_episodes
   double act_s = 0, env_s = 0;  // in act() and in the sim envs' reset/step, exploring and test episodes
+  double overlap_s = 0;         // schedule overlapped: seconds in which rollouts and train() ran at once
   TestResult test, hw_test;
   Clock::time_point t0;  // when the epoch started
 };
@@ -36,7 +38,7 @@ struct EpochStats {
 // Seconds per phase over this process's epochs, for --profile.
 struct Profile {
   int64_t epochs = 0;
-  double wall = 0, act = 0, env = 0, store = 0, train = 0, checkpoint = 0;
+  double wall = 0, act = 0, env = 0, store = 0, train = 0, checkpoint = 0, overlap = 0;
   double normaliser = 0, her_sample = 0, update = 0;  // the agent's own split (NaN sums when it has none)
 };
 
@@ -95,16 +97,18 @@ uint64_t seed_of(const TrainRun &run, SeedUse use, int64_t epoch, int64_t cycle,
   return derive_seed(run.in.seed, run.w.rank, use, uint64_t(epoch), uint64_t(cycle), uint64_t(instance));
 }
 
-// The cycle's exploring episodes into run.eps: the sim instances in lock step, then the hardware share one by one
-// (instances sim_episodes.. of the cycle: one arm, one episode at a time).
-void collect_episodes(TrainRun &run, int64_t epoch, int64_t cycle, const std::string &label, EpochStats &st) {
+// The cycle's exploring episodes into `eps`: the sim instances in lock step, then the hardware share one by one
+// (instances sim_episodes.. of the cycle: one arm, one episode at a time). With `snapshot` the sim episodes act
+// with the agent's policy snapshot (the overlapped schedule, which has no hardware share).
+void collect_episodes(TrainRun &run, int64_t epoch, int64_t cycle, const std::string &label, EpochStats &st,
+                      std::vector<Episode> &eps, const aacher_policy_snapshot *snapshot = nullptr) {
   std::vector<uint64_t> seeds;
   for (int64_t i = 0; i < run.hw.sim_episodes; ++i) seeds.push_back(seed_of(run, SeedUse::train_episode, epoch, cycle, i));
   const auto t0 = Clock::now();
   if (run.hw.sim_episodes > 0)
-    run.s.envs->run(*run.s.agent, seeds, true, false, run.eps);
+    run.s.envs->run(*run.s.agent, seeds, true, false, eps, nullptr, snapshot);
   else
-    run.eps.clear();
+    eps.clear();
   st.rollout_s += seconds_since(t0);
   for (int64_t k = 0; k < run.hw.train_episodes; ++k) {
     run.progress.show(label + " | cycle " + std::to_string(cycle + 1) + "/" + std::to_string(run.cfg.cycles) +
@@ -119,13 +123,13 @@ void collect_episodes(TrainRun &run, int64_t epoch, int64_t cycle, const std::st
     }
     ++st.hw_episodes;
     st.hw_train_success += run.hw_eps[0].success ? 1 : 0;
-    run.eps.push_back(std::move(run.hw_eps[0]));
+    eps.push_back(std::move(run.hw_eps[0]));
   }
-  for (size_t k = 0; k < run.eps.size(); ++k) {
-    st.train_success += run.eps[k].success ? 1 : 0;
-    if (int64_t(k) < run.hw.sim_episodes) st.env_steps += run.eps[k].steps;  // env/steps_per_s: the sim's
+  for (size_t k = 0; k < eps.size(); ++k) {
+    st.train_success += eps[k].success ? 1 : 0;
+    if (int64_t(k) < run.hw.sim_episodes) st.env_steps += eps[k].steps;  // env/steps_per_s: the sim's
   }
-  st.episodes += static_cast<int64_t>(run.eps.size());
+  st.episodes += static_cast<int64_t>(eps.size());
 }
 
 // The terminal's progress line after "epoch E/N | cycle k/n": the run's exploring episodes so far (`episodes` on
@@ -148,27 +152,80 @@ std::string progress_figures(const TrainRun &run, int64_t epoch, int64_t cycles_
          duration_text(epoch_left) + ", run " + duration_text(run_left);
 }
 
-// One cycle: the exploring episodes into the replay in one store_episodes call (sim first), the training batches,
-// the periodic sync check under MPI, one target update.
-void run_cycle(TrainRun &run, int64_t epoch, int64_t cycle, const std::string &label, EpochStats &st) {
+void show_cycle(TrainRun &run, int64_t epoch, int64_t cycle, const std::string &label, const EpochStats &st) {
   run.progress.show(label + " | cycle " + std::to_string(cycle + 1) + "/" + std::to_string(run.cfg.cycles) +
                     progress_figures(run, epoch, cycle, run.train_episodes + st.episodes, st));
-  collect_episodes(run, epoch, cycle, label, st);
-  aacher_agent *agent = run.s.agent;
+}
+
+// The cycle's episodes (run.eps) into the replay in one store_episodes call (sim first).
+void store_cycle(TrainRun &run, EpochStats &st) {
   const auto t_store = Clock::now();
-  store_episodes(*agent, run.eps, run.warned_terminal);
+  store_episodes(*run.s.agent, run.eps, run.warned_terminal);
   st.store_s += seconds_since(t_store);
+}
+
+void train_batches(TrainRun &run, EpochStats &st) {
+  aacher_agent *agent = run.s.agent;
   const int64_t per_cycle = run.cfg.batches_per_cycle;
   const auto t0 = Clock::now();
   if (per_cycle > 0 && agent->train(agent, static_cast<uint32_t>(per_cycle)) != AACHER_OK)
     throw std::runtime_error(agent_error(*agent, "train"));
   st.train_s += seconds_since(t0);
+}
+
+// After the cycle's batches: the periodic sync check under MPI, one target update.
+void finish_cycle(TrainRun &run, EpochStats &st) {
+  aacher_agent *agent = run.s.agent;
+  const int64_t per_cycle = run.cfg.batches_per_cycle;
   const int64_t before = run.train_batches + st.batches;
   st.batches += per_cycle;
   const int64_t every = run.cfg.sync_check_every;
   if (every > 0 && before / every != (before + per_cycle) / every)
     check_in_sync(run.w, sync_probe(run), before + per_cycle, "at the periodic check");
   if (agent->update_targets(agent) != AACHER_OK) throw std::runtime_error(agent_error(*agent, "update_targets"));
+}
+
+// One cycle of the exact schedule: the exploring episodes, stored, the training batches, finish_cycle().
+void run_cycle(TrainRun &run, int64_t epoch, int64_t cycle, const std::string &label, EpochStats &st) {
+  show_cycle(run, epoch, cycle, label, st);
+  collect_episodes(run, epoch, cycle, label, st, run.eps);
+  store_cycle(run, st);
+  train_batches(run, st);
+  finish_cycle(run, st);
+}
+
+// The epoch's cycles with the overlapped schedule (overlap.hpp): cycle 0's episodes are collected first; then in
+// every cycle but the last, once its episodes are stored, the policy is frozen and cycle c+1's episodes are
+// collected with it on another thread while this one runs cycle c's batches. The epoch ends as the exact one
+// does (its last batches, then the tests with the trained policy), so checkpoints hold no pending episodes.
+void run_cycles_overlapped(TrainRun &run, int64_t epoch, const std::string &label, EpochStats &st) {
+  const aacher_policy_snapshot &snapshot = *run.snapshot;
+  show_cycle(run, epoch, 0, label, st);
+  collect_episodes(run, epoch, 0, label, st, run.eps);
+  for (int64_t cycle = 0; cycle < run.cfg.cycles; ++cycle) {
+    if (cycle > 0) show_cycle(run, epoch, cycle, label, st);
+    store_cycle(run, st);
+    if (cycle + 1 == run.cfg.cycles) {
+      train_batches(run, st);
+    } else {
+      if (snapshot.take(run.s.agent) != AACHER_OK) throw std::runtime_error(snapshot_error(*run.s.agent, "take"));
+      const double rollout0 = st.rollout_s, train0 = st.train_s;
+      const auto t0 = Clock::now();
+      beside([&] { collect_episodes(run, epoch, cycle + 1, label, st, run.next_eps, &snapshot); },
+             [&] { train_batches(run, st); });
+      st.overlap_s += (st.rollout_s - rollout0) + (st.train_s - train0) - seconds_since(t0);
+    }
+    finish_cycle(run, st);
+    if (cycle + 1 < run.cfg.cycles) run.eps.swap(run.next_eps);
+  }
+}
+
+void run_cycles(TrainRun &run, int64_t epoch, const std::string &label, EpochStats &st) {
+  if (run.cfg.overlapped) {
+    run_cycles_overlapped(run, epoch, label, st);
+    return;
+  }
+  for (int64_t cycle = 0; cycle < run.cfg.cycles; ++cycle) run_cycle(run, epoch, cycle, label, st);
 }
 
 // The epoch's noise-free test episodes on the sim instances, then on the hardware env when it tests each epoch.
@@ -221,6 +278,7 @@ void append_agent_metrics(aacher_agent &agent, Row &row) {
 //   second inside train()), env/steps_per_s (sim steps per second of rollout time, act() included)
 //   time/act_s, time/env_s, time/store_s, time/train_s: the epoch's seconds in act(), in the sim envs' reset and
 //   step (exploring and test episodes), in store_episodes and in train() (what --profile sums)
+//   time/overlap_s      schedule overlapped only: seconds in which rollouts and train() ran at once
 // Under MPI the test/train values are means over the workers, the timing columns rank 0's.
 Row epoch_row(TrainRun &run, int64_t epoch, const EpochStats &st, Clock::time_point epoch_t0) {
   std::vector<double> shared = {st.test.success_rate, st.test.mean_q, st.test.reward,
@@ -249,6 +307,7 @@ Row epoch_row(TrainRun &run, int64_t epoch, const EpochStats &st, Clock::time_po
   row.push_back({"time/env_s", st.env_s});
   row.push_back({"time/store_s", st.store_s});
   row.push_back({"time/train_s", st.train_s});
+  if (run.cfg.overlapped) row.push_back({"time/overlap_s", st.overlap_s});
   return row;
 }
 
@@ -286,6 +345,8 @@ void add_to_profile(Profile &p, const Row &row, double checkpoint_s, double wall
   p.store += value_of(row, "time/store_s");
   p.train += value_of(row, "time/train_s");
   p.checkpoint += checkpoint_s;
+  const double overlap = value_of(row, "time/overlap_s");
+  if (!std::isnan(overlap)) p.overlap += overlap;
   p.normaliser += value_of(row, "time/agent_normaliser_s");
   p.her_sample += value_of(row, "time/agent_her_sample_s");
   p.update += value_of(row, "time/agent_update_s");
@@ -306,7 +367,9 @@ void print_profile(const Profile &p) {
   line("  of which HER sampling", p.her_sample);
   line("  of which the updates", p.update);
   line("checkpoints (save, fsync)", p.checkpoint);
-  line("the rest (targets, metrics, rows, hardware)", p.wall - p.act - p.env - p.store - p.train - p.checkpoint);
+  if (p.overlap > 0) line("rollouts beside train() (counted twice above)", p.overlap);
+  line("the rest (targets, metrics, rows, hardware)",
+       p.wall - p.act - p.env - p.store - p.train - p.checkpoint + p.overlap);
   std::fflush(stdout);
 }
 
@@ -354,7 +417,7 @@ int train(const ExperimentInputs &in, bool resume) {
     EpochStats st;
     const double act0 = run.s.envs->act_s, env0 = run.s.envs->env_s;
     st.t0 = epoch_t0;
-    for (int64_t cycle = 0; cycle < run.cfg.cycles; ++cycle) run_cycle(run, epoch, cycle, label, st);
+    run_cycles(run, epoch, label, st);
     run.train_episodes += st.episodes;
     run.train_batches += st.batches;
     run_epoch_tests(run, epoch, label, st);

@@ -38,6 +38,8 @@ struct TrainRun {
   int64_t hw_failed = 0;       // hardware episodes skipped because their env failed (this process)
   Clock::time_point t0;        // when the epochs started
   std::vector<Episode> eps, hw_eps;  // the last cycle's episodes (the sync check probes their states)
+  std::vector<Episode> next_eps;     // schedule overlapped: the next cycle's, collected beside train()
+  const aacher_policy_snapshot *snapshot = nullptr;  // schedule overlapped: the agent's snapshot table
   std::vector<aacher_episode> views;
   TerminalProgress progress{w.writes()};
   double cycle_s = -1;  // the last epoch's wall time per cycle and of its tests, for the progress line's ETA

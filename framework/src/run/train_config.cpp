@@ -8,6 +8,10 @@
 
 namespace aacher::host {
 
+namespace {
+const char *const kScheduleChoices[] = {"exact", "overlapped"};
+}  // namespace
+
 const std::vector<aacher_param> &train_params() {
   using namespace aacher::sdk;
   static const std::vector<aacher_param> params = {
@@ -28,6 +32,10 @@ const std::vector<aacher_param> &train_params() {
       param_int("sync_check_every", 100, 0, 1000000000,
                 "under MPI: check every N training batches (and at the start and before each checkpoint) that "
                 "all workers' agents compute the same actions and Q values; 0: never"),
+      param_string("schedule", "exact", kScheduleChoices, 2,
+                   "exact: each cycle's episodes are collected with the policy trained up to that cycle (the "
+                   "paper's loop); overlapped: the next cycle's episodes are collected on another thread while "
+                   "the agent trains, with the policy as it was before this cycle's batches (one cycle older)"),
   };
   return params;
 }
@@ -62,6 +70,7 @@ TrainConfig read_train_config(const aacher_settings *s) {
   c.save_replay = train_value(s, "save_replay", AACHER_PARAM_BOOL).b != 0;
   c.checkpoint_every = i("checkpoint_every");
   c.sync_check_every = i("sync_check_every");
+  c.overlapped = std::strcmp(train_value(s, "schedule", AACHER_PARAM_STRING).s, "overlapped") == 0;
   return c;
 }
 

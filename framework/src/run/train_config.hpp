@@ -17,6 +17,7 @@ struct TrainConfig {
   bool save_replay;
   int64_t checkpoint_every;
   int64_t sync_check_every;
+  bool overlapped;  // schedule: overlapped (rollouts of the next cycle beside train())
 };
 
 // The values of resolved `train:` settings; a key that is absent takes its schema default (the CLI always fills
