@@ -12,6 +12,7 @@ set(AACHER_HOST_SOURCES
   src/common/suggest.cpp
   src/common/text.cpp
   src/common/programs.cpp
+  src/common/layout.cpp
   src/plugins/plugin_host.cpp
   src/plugins/plugins_json.cpp
   src/plugins/schema.cpp
@@ -24,6 +25,7 @@ set(AACHER_HOST_SOURCES
   src/config/config.cpp
   src/run/train_config.cpp
   src/run/rollout.cpp
+  src/run/interrupt.cpp
   src/run/workers.cpp
   src/run/session.cpp
   src/run/test_episodes.cpp
@@ -49,8 +51,14 @@ add_library(aacher_host STATIC ${AACHER_HOST_SOURCES})
 target_include_directories(aacher_host PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(aacher_host PUBLIC aacher_sdk yaml-cpp nlohmann_json::nlohmann_json CLI11::CLI11
                       spdlog::spdlog fmt::fmt ${CMAKE_DL_LIBS} Threads::Threads)
-target_compile_definitions(aacher_host PUBLIC
-  AACHER_VERSION="${PROJECT_VERSION}"
+target_compile_definitions(aacher_host PUBLIC AACHER_VERSION="${PROJECT_VERSION}")
+# common/layout.cpp: the installed layout relative to the prefix, and where a build tree keeps its plugins and data.
+target_compile_definitions(aacher_host PRIVATE
+  AACHER_INSTALL_BINDIR="${CMAKE_INSTALL_BINDIR}"
+  AACHER_INSTALL_PYTHONDIR="${AACHER_INSTALL_PYTHONDIR}"
+  AACHER_INSTALL_PLUGINDIR="${AACHER_INSTALL_PLUGINDIR}"
+  AACHER_INSTALL_DATADIR="${AACHER_INSTALL_DATADIR}"
+  AACHER_INSTALL_MPI_LIBRARY="${CMAKE_INSTALL_LIBDIR}/aacher/libaacher_mpi.so"
   AACHER_BUILD_PLUGIN_DIR="${AACHER_PLUGIN_DIR}"
   AACHER_SOURCE_PLUGIN_DIR="${PROJECT_SOURCE_DIR}/plugins"
   AACHER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -58,6 +66,7 @@ target_compile_definitions(aacher_host PUBLIC
 add_executable(aacher src/cli/main.cpp src/cli/plugins_command.cpp src/cli/run_commands.cpp)
 target_link_libraries(aacher PRIVATE aacher_host)
 set_target_properties(aacher PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+install(TARGETS aacher RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
 
 add_subdirectory(mpi)
 add_subdirectory(python)

@@ -6,21 +6,19 @@
 #include <cstring>
 #include <random>
 
+#include "aacher/fetch_observation.hpp"
 #include "aacher/plugin.hpp"
 #include "aacher/render.hpp"
+#include "aacher/robots/data_dir.hpp"
 #include "aacher/robots/render.hpp"
-#include "fetch_sim.hpp"
-
-#ifndef AACHER_FETCH_URDF
-#error "AACHER_FETCH_URDF (the default robots/fetch/fetch.urdf path) must be defined by the build"
-#endif
+#include "scene.hpp"
 
 namespace aacher::bullet_fetch {
 namespace {
 
-constexpr int kSubsteps = 20;       // per env step
-constexpr double kSubstep = 0.002;  // seconds
-constexpr double kDt = kSubsteps * kSubstep;
+constexpr int kSubstepsPerStep = 20;
+constexpr double kSubstepSeconds = 0.002;
+constexpr double kDt = kSubstepsPerStep * kSubstepSeconds;  // seconds per env step
 constexpr uint32_t kMaxSteps = 50;
 constexpr double kMaxDisplacement = 0.05;  // Gymnasium's pos_ctrl scale: metres per unit action
 // Gymnasium-Robotics puts the mocap on the gripper plus 0.05 a each step, and its soft weld then moves the gripper
@@ -75,39 +73,6 @@ double uniform(std::mt19937_64 &rng, double lo, double hi) {
   return lo + (hi - lo) * static_cast<double>(rng() >> 11) * 0x1.0p-53;
 }
 
-// Gripper pointing down, fingers closing along world y: the gripper's x axis is world -z.
-Eigen::Matrix3d gripper_down() { return Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY()).toRotationMatrix(); }
-
-constexpr int kElbow = 3;  // elbow_flex in the arm's joint order (pan, lift, roll, elbow, roll, flex, roll)
-
-// Damped-least-squares IK for position + orientation of the grip site, with the redundancy (elbow swivel)
-// pulled towards `rest` in the null space. Starts from q and returns the refined joint vector.
-ArmVector solve_ik(const ArmChain &chain, const Eigen::Isometry3d &base, ArmVector q, const Eigen::Vector3d &pos,
-                   const Eigen::Matrix3d &rot, const ArmVector &rest, int iterations) {
-  // The elbow stays bent (>= 0.15 rad) so the solution never passes through the straight-arm singularity
-  // and flips between elbow-up and elbow-down when a target is out of reach.
-  ArmVector lower = chain.lower, upper = chain.upper;
-  lower[kElbow] = std::max(lower[kElbow], 0.15);
-  ArmJacobian J;
-  constexpr double lambda2 = 1e-3;  // damping: bounded steps near singularities and unreachable targets
-  for (int it = 0; it < iterations; ++it) {
-    const Eigen::Isometry3d t = chain.forward(q, base, &J);
-    Eigen::Matrix<double, 6, 1> e;
-    e.head<3>() = pos - t.translation();
-    const Eigen::AngleAxisd err(rot * t.linear().transpose());
-    e.tail<3>() = err.angle() * err.axis();
-    const Eigen::Matrix<double, 6, 6> A = J * J.transpose() + lambda2 * Eigen::Matrix<double, 6, 6>::Identity();
-    const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> solver(A);
-    // dq = J+ e + (I - J+ J) z with J+ = J^T (J J^T + lambda^2 I)^-1; z pulls the posture towards rest.
-    const ArmVector z = 0.2 * (rest - q);
-    const Eigen::Matrix<double, 6, 1> Jz = J * z;
-    const ArmVector dq = J.transpose() * solver.solve(e) + z - J.transpose() * solver.solve(Jz);
-    q = (q + dq).cwiseMax(lower).cwiseMin(upper);
-    if (e.norm() < 1e-7) break;
-  }
-  return q;
-}
-
 // Gymnasium-Robotics' default Fetch camera (fetch_env.py, DEFAULT_CAMERA_CONFIG) and MuJoCo's default fovy.
 robots::Camera fetch_camera() {
   robots::Camera c;
@@ -123,10 +88,10 @@ class FetchEnv : public sdk::GoalEnv, public sdk::Renderable {
  public:
   FetchEnv(const Task &task, const sdk::Settings &s)
       : task_(task),
-        spaces_(task.has_object ? 25 : 10, 3, 4, 1.0f, kMaxSteps),
+        spaces_(task.has_object ? sdk::kFetchObservationDim : sdk::kFetchReachObservationDim, 3, 4, 1.0f, kMaxSteps),
         reward_(3, s.get_string("reward_type") == "dense", s.get_float("distance_threshold")) {
     accumulated_ = s.get_string("grip_command") == "accumulated";
-    const std::string urdf = s.get_string("urdf");
+    const std::string urdf = robots::data_file(s.get_string("urdf"), sdk::this_library_file());
     try {
       model_ = robots::load_urdf(urdf);
     } catch (const robots::LoadError &e) {
@@ -158,7 +123,7 @@ class FetchEnv : public sdk::GoalEnv, public sdk::Renderable {
     spec.table_centre = task.table_centre;
     spec.table_half = task.table_half;
     spec.robot_base = base_;
-    spec.substep = kSubstep;
+    spec.substep = kSubstepSeconds;
     spec.lock_fingers = task.block_gripper;
     object_half_ = spec.object_half;
     object_half_height_ = spec.object_half.z();
@@ -247,7 +212,7 @@ class FetchEnv : public sdk::GoalEnv, public sdk::Renderable {
     for (int k = 0; k < 4; ++k) a[k] = std::isfinite(action[k]) ? std::clamp(double(action[k]), -1.0, 1.0) : 0.0;
 
     // relative: the commanded grip position is the gripper's plus what Gymnasium's gripper covers in a step.
-    // accumulated (before): it moves by 0.05 a from the last command, kept within 5 cm of the gripper (no
+    // accumulated: it moves by 0.05 a from the last command, kept within 5 cm of the gripper (no
     // wind-up while blocked). Either stays inside the region the arm can reach over the table.
     const Eigen::Vector3d grip = chain_.forward(scene_->arm_q(), base_, nullptr).translation();
     const Eigen::Vector3d move(a[0], a[1], a[2]);
@@ -261,13 +226,13 @@ class FetchEnv : public sdk::GoalEnv, public sdk::Renderable {
     grip_target_ = grip_target_.cwiseMax(kWorkspaceLow).cwiseMin(kWorkspaceHigh);
     const ArmVector q_new = solve_ik(chain_, base_, q_target_, grip_target_, gripper_down(), rest_q_, 8);
     const ArmVector qd = (q_new - q_target_) / kDt;
-    // Each finger's target is its opening now plus a[3] metres, as Gymnasium sets its finger position actuators
-    // (the scene clips the target to the joint's range): a[3] = 0 holds the fingers where they are.
+    // Each finger's target is its opening at the start of the step plus a[3] metres, as Gymnasium sets its finger
+    // position actuators (the scene clips the target to the joint's range): a[3] = 0 holds the fingers still.
     const Eigen::Vector2d finger =
         task_.block_gripper ? Eigen::Vector2d::Zero() : Eigen::Vector2d(scene_->finger_q().array() + a[3]);
-    for (int k = 1; k <= kSubsteps; ++k) {
+    for (int k = 1; k <= kSubstepsPerStep; ++k) {
       // Joint targets ramp over the step, so the arm moves smoothly instead of jumping.
-      scene_->set_targets(q_target_ + (double(k) / kSubsteps) * (q_new - q_target_), qd, finger);
+      scene_->set_targets(q_target_ + (double(k) / kSubstepsPerStep) * (q_new - q_target_), qd, finger);
       scene_->substep();
     }
     q_target_ = q_new;
@@ -295,46 +260,33 @@ class FetchEnv : public sdk::GoalEnv, public sdk::Renderable {
     return g;
   }
 
-  // [grip_pos, object_pos, object_rel_pos, gripper_state, object_rot, object_velp, object_velr, grip_velp,
-  //  gripper_vel]; velocities times dt, as Gymnasium-Robotics does. Reach: [grip_pos, gripper_state, grip_velp,
-  //  gripper_vel].
+  // Gymnasium-Robotics' layout (aacher/fetch_observation.hpp) from the scene's state.
   void write_obs(float *const *obs) const {
+    sdk::FetchState s;
     ArmJacobian J;
-    const ArmVector q = scene_->arm_q();
-    const Eigen::Vector3d grip = chain_.forward(q, base_, &J).translation();
-    const Eigen::Vector3d grip_velp = (J.topRows<3>() * scene_->arm_qd()) * kDt;
-    const Eigen::Vector2d fq = scene_->finger_q(), fqd = scene_->finger_qd() * kDt;
-    float *o = obs[0];
-    int i = 0;
-    auto put = [&](const auto &v) {
-      for (Eigen::Index k = 0; k < v.size(); ++k) o[i++] = static_cast<float>(v[k]);
-    };
-    Eigen::Vector3d object = grip;
-    if (task_.has_object) {
-      object = scene_->object_pos();
-      const Eigen::Matrix3d R = scene_->object_rot();
-      // Roll-pitch-yaw of R = Rz(yaw) Ry(pitch) Rx(roll).
-      const Eigen::Vector3d euler(std::atan2(R(2, 1), R(2, 2)), std::asin(std::clamp(-R(2, 0), -1.0, 1.0)),
-                                  std::atan2(R(1, 0), R(0, 0)));
-      put(grip);
-      put(object);
-      put(Eigen::Vector3d(object - grip));
-      put(fq);
-      put(euler);
-      put(Eigen::Vector3d(scene_->object_velp() * kDt - grip_velp));
-      put(Eigen::Vector3d(scene_->object_velr() * kDt));
-      put(grip_velp);
-      put(fqd);
-    } else {
-      put(grip);
-      put(fq);
-      put(grip_velp);
-      put(fqd);
-    }
+    const Eigen::Vector3d grip = chain_.forward(scene_->arm_q(), base_, &J).translation();
+    const Eigen::Vector3d grip_velp = J.topRows<3>() * scene_->arm_qd();
+    const Eigen::Vector2d fq = scene_->finger_q(), fqd = scene_->finger_qd();
     for (int k = 0; k < 3; ++k) {
-      obs[1][k] = static_cast<float>(object[k]);
-      obs[2][k] = static_cast<float>(goal_[k]);
+      s.grip_pos[k] = grip[k];
+      s.grip_velp[k] = grip_velp[k];
     }
+    for (int k = 0; k < 2; ++k) {
+      s.finger_q[k] = fq[k];
+      s.finger_qd[k] = fqd[k];
+    }
+    if (task_.has_object) {
+      const Eigen::Vector3d p = scene_->object_pos(), v = scene_->object_velp(), w = scene_->object_velr();
+      const Eigen::Matrix3d R = scene_->object_rot();
+      for (int k = 0; k < 3; ++k) {
+        s.object_pos[k] = p[k];
+        s.object_velp[k] = v[k];
+        s.object_velr[k] = w[k];
+        for (int c = 0; c < 3; ++c) s.object_rot[3 * k + c] = R(k, c);
+      }
+    }
+    sdk::write_fetch_observation(s, task_.has_object, kDt, obs[0], obs[1]);
+    for (int k = 0; k < 3; ++k) obs[2][k] = static_cast<float>(goal_[k]);
   }
 
   const Task &task_;
@@ -360,19 +312,29 @@ class FetchEnv : public sdk::GoalEnv, public sdk::Renderable {
 const char *const kRewardTypes[] = {"sparse", "dense"};
 const char *const kGripCommands[] = {"relative", "accumulated"};
 
+// The default `urdf`: the description installed with this plugin (a build tree's: the source tree's).
+const char *default_urdf() {
+  static const std::string path = robots::data_dir(sdk::this_library_file()) + "/robots/fetch/fetch.urdf";
+  return path.c_str();
+}
+
 // The settings of every task: Reach takes the first four, Push and PickAndPlace their box's friction and the
 // floor besides, FetchSlide its puck's friction and the floor.
 const aacher_param *params(const Task &t) {
   static const aacher_param kFloor = sdk::param_bool(
-      "floor", true, "a floor at z = 0 catches an object that leaves the table (false: it falls on, as before)");
+      "floor", true,
+      "true: a floor at z = 0 (friction 1.0) catches an object that leaves the table; false: none, it falls on");
   static const aacher_param box[] = {
       sdk::param_string("reward_type", "sparse", kRewardTypes, 2,
                         "sparse: -(d > distance_threshold); dense: -d (d in metres)"),
       sdk::param_float("distance_threshold", 0.05, 1e-4, 1.0, "goal distance counted as success, metres"),
-      sdk::param_string("urdf", AACHER_FETCH_URDF, nullptr, 0, "the Fetch-like arm description (URDF with meshes)"),
+      sdk::param_string("urdf", default_urdf(), nullptr, 0,
+                        "the Fetch-like arm description (URDF with meshes); a relative path is looked up in the "
+                        "working directory, then in the data folder (share/aacher)"),
       sdk::param_string("grip_command", "relative", kGripCommands, 2,
-                        "relative: the grip target is the gripper + 0.62 x 0.05 a (so it moves as Gymnasium's does); "
-                        "accumulated: the target moves by 0.05 a (before)"),
+                        "relative: the grip target is the gripper's position + 0.62 x 0.05 m x a (so the gripper moves "
+                        "as Gymnasium's does); accumulated: the target moves by 0.05 m x a from the last target, "
+                        "within 5 cm of the gripper"),
       sdk::param_float("box_friction", 0.5, 0.1, 2.0, "the box-table friction coefficient (fingers-box stays 1.0)"),
       kFloor,
   };

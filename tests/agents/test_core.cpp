@@ -12,6 +12,7 @@
 #include <thread>
 #include <vector>
 
+#include "aacher/file_io.hpp"
 #include "aacher/learning/adam.hpp"
 #include "aacher/learning/learner.hpp"
 #include "aacher/learning/mlp.hpp"
@@ -204,6 +205,36 @@ TEST(Mlp, LayerNormMakesHiddenLayersScaleInvariant) {
   EXPECT_GT(std::fabs(big - plain.output(0, tq)[0]), 1e-2f);
 }
 
+TEST(Mlp, InferGivesTheForwardsOutputsBitForBit) {
+  // infer() keeps no activations (target nets, acting); on the same columns it must give forward()'s outputs
+  // exactly, on shapes that take the tiled products and their epilogues, and write no other column.
+  for (bool layernorm : {false, true}) {
+    const uint32_t in = 11, out = 3, B = 45;
+    EnsembleMlp net(2, MlpShape{in, out, {40, 37}, layernorm});
+    Rng rng(11);
+    std::vector<float> p(net.size()), x(in * B);
+    net.init(p.data(), rng);
+    for (float &v : p) v += 0.1f * rng.normal();
+    for (float &v : x) v = rng.normal();
+    auto trace = net.make_trace(B);
+    for (uint32_t m = 0; m < 2; ++m)
+      for (auto [col0, ncols] : {std::pair<uint32_t, uint32_t>{0, B}, {7, 13}, {30, 15}, {44, 1}}) {
+        net.forward(m, p.data(), x.data(), col0, ncols, trace);
+        const float *want = net.output(m, trace);
+        std::vector<float> got(size_t(out) * B, -7.0f);
+        net.infer(m, p.data(), x.data(), col0, ncols, got.data());
+        for (uint32_t c = 0; c < B; ++c)
+          for (uint32_t k = 0; k < out; ++k) {
+            const size_t at = size_t(c) * out + k;
+            if (c >= col0 && c < col0 + ncols)
+              EXPECT_EQ(std::memcmp(&got[at], &want[at], sizeof(float)), 0) << layernorm << " " << m << " " << c;
+            else
+              EXPECT_EQ(got[at], -7.0f) << "column " << c << " is outside the range";
+          }
+      }
+  }
+}
+
 TEST(Adam, MatchesHandComputedSteps) {
   Adam adam;
   adam.lr = 0.1f;
@@ -389,9 +420,15 @@ TEST(Learner, StoreEpisodesStoresNoneWhenOneIsRefused) {
   EXPECT_EQ(L.obs_stats().count, 0.0);
 }
 
-// Without LayerNorm every coordinate must match. With it, a 1e-3 step crosses a ReLU kink for a few
-// coordinates (LayerNorm centres each sample's units around 0), so up to 10% may differ there; a wrong
-// gradient differs almost everywhere.
+// Every coordinate of the analytic gradients against finite differences of the float losses with steps of
+// 1e-3. Where no ReLU changes sign within the step, the loss is smooth there and the central difference must
+// match (its error, about 1e-5 from the third derivative plus 1e-4 from float rounding, is well inside the
+// tolerance). A ReLU input can lie closer to 0 than the step changes it: actor 0's second hidden layer has
+// one at -1.2e-4 on a sample of this batch, and with LayerNorm a step in any parameter that feeds the layer
+// moves it (through the layer's mean and variance): 14 of A1C1's 170 actor gradients and 10 of A2C3's 340
+// differed from the central difference by 6-150 %. Such a kink shows itself as one-sided differences that disagree; there the
+// gradient must match the one-sided difference on the side without the kink (the ReLU's derivative at 0 is
+// that of one side, so a kink at the point itself is covered too).
 void check_ensemble_gradients(uint32_t D, uint32_t P, bool layernorm) {
   SCOPED_TRACE("A" + std::to_string(D) + "C" + std::to_string(P) + (layernorm ? " layernorm" : ""));
   point_task::Reward reward;
@@ -408,10 +445,10 @@ void check_ensemble_gradients(uint32_t D, uint32_t P, bool layernorm) {
   L.compute_gradients(batch);
   const AlignedFloats gc = L.critic_grad(), ga = L.actor_grad(), gu = LearnerProbe(L).mean_action_grad();
   const float eps = 1e-3f;
-  const double allowed = layernorm ? 0.10 : 0.0;
   auto check = [&](AlignedFloats &x, const AlignedFloats &g, const char *what, auto &&loss) {
     ASSERT_EQ(x.size(), g.size());
-    size_t off = 0;
+    const double l0 = loss();
+    size_t kinks = 0;
     for (size_t k = 0; k < x.size(); ++k) {
       const float keep = x[k];
       x[k] = keep + eps;
@@ -419,12 +456,16 @@ void check_ensemble_gradients(uint32_t D, uint32_t P, bool layernorm) {
       x[k] = keep - eps;
       const double lm = loss();
       x[k] = keep;
-      if (!close((lp - lm) / (2 * eps), g[k], 3e-3, 3e-2)) {
-        ++off;
-        if (!layernorm) ADD_FAILURE() << what << " " << k << ": " << (lp - lm) / (2 * eps) << " vs " << g[k];
+      const double right = (lp - l0) / eps, left = (l0 - lm) / eps, central = (lp - lm) / (2 * eps);
+      if (close(right, left, 3e-3, 3e-2)) {
+        EXPECT_TRUE(close(central, g[k], 3e-3, 3e-2)) << what << " " << k;
+      } else {
+        ++kinks;
+        EXPECT_TRUE(close(right, g[k], 3e-3, 3e-2) || close(left, g[k], 3e-3, 3e-2))
+            << what << " " << k << " (a kink within the step): " << g[k] << " vs one-sided " << left << ", " << right;
       }
     }
-    EXPECT_LE(double(off), allowed * x.size()) << what << ": " << off << " of " << x.size() << " differ";
+    EXPECT_LE(kinks, x.size() / 4) << what << ": kinks near most coordinates would leave the check weak";
   };
   check(L.critic_params(), gc, "critic param", [&] { return double(LearnerProbe(L).evaluate(batch).critic); });
   check(L.actor_params(), ga, "actor param", [&] { return double(LearnerProbe(L).evaluate(batch).actor); });
@@ -714,7 +755,7 @@ TEST(Checkpoint, KeepsTheTerminalFlags) {
 }
 
 // The replay's serialised form changed with the terminal flags (format version 2): a file of version 1 (or any
-// other) is refused, saying which versions.
+// other than 2 and 3) is refused, saying which versions.
 TEST(Checkpoint, RefusesOtherFormatVersions) {
   point_task::Reward reward;
   const std::string path = temp_path("version.ckpt");
@@ -725,8 +766,8 @@ TEST(Checkpoint, RefusesOtherFormatVersions) {
   in.close();
   uint32_t version = 0;
   std::memcpy(&version, bytes.data() + 8, 4);
-  EXPECT_EQ(version, 2u);
-  for (uint32_t other : {1u, 3u}) {
+  EXPECT_EQ(version, 3u);
+  for (uint32_t other : {1u, 4u}) {
     std::memcpy(bytes.data() + 8, &other, 4);
     std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
     try {
@@ -734,11 +775,75 @@ TEST(Checkpoint, RefusesOtherFormatVersions) {
       ADD_FAILURE() << "loaded a file of format version " << other;
     } catch (const std::runtime_error &e) {
       EXPECT_NE(std::string(e.what()).find("refused: format version " + std::to_string(other) +
-                                           ", this agent reads version 2 only"),
+                                           ", this agent reads versions 2 to 3 only"),
                 std::string::npos)
           << e.what();
     }
   }
+  std::filesystem::remove(path);
+}
+
+// Every setting that scales what the networks see or output is in the file (format version 3), and a learner with
+// another value refuses it naming both: a policy trained with max_u 1.5 would otherwise act 1.7/1.5 times as large
+// under max_u 1.7. A version 2 file, which has none of them, still loads.
+TEST(Checkpoint, RefusesOtherScalesAndReadsVersionTwo) {
+  point_task::Reward reward;
+  const std::string path = temp_path("scales.ckpt");
+  const LearnerConfig cfg = small_config(1, 1);
+  Learner a("aacher", cfg, point_env(10), &reward.table, 1);
+  store(a, random_episodes(3, 10, 2, false));
+  a.train(2);
+  a.save(path, false);
+  auto refusal = [&](const LearnerConfig &c, const EnvShape &e) {
+    Learner other("aacher", c, e, &reward.table, 2);
+    try {
+      other.load(path);
+    } catch (const std::runtime_error &err) {
+      return std::string(err.what());
+    }
+    return std::string("(loaded)");
+  };
+  auto with = [&](float LearnerConfig::*field, float value) {
+    LearnerConfig c = cfg;
+    c.*field = value;
+    return refusal(c, point_env(10));
+  };
+  auto expect_has = [](const std::string &text, const std::string &part) {
+    EXPECT_NE(text.find(part), std::string::npos) << text;
+  };
+  expect_has(with(&LearnerConfig::max_u, 1.7f), "refused: it was trained with max_u 1.5, this agent has max_u 1.7");
+  expect_has(with(&LearnerConfig::clip_obs, 100.0f), "trained with clip_obs 200, this agent has clip_obs 100");
+  expect_has(with(&LearnerConfig::norm_eps, 0.001f), "trained with norm_eps 0.01, this agent has norm_eps 0.001");
+  expect_has(with(&LearnerConfig::norm_clip, 3.0f), "trained with norm_clip 5, this agent has norm_clip 3");
+  EnvShape wide = point_env(10);
+  wide.action_low = {-1.7f, -1.0f};
+  wide.action_high = {1.7f, 1.0f};
+  expect_has(refusal(cfg, wide), "trained on actions in [-1..1, -1..1], this env's are in [-1.7..1.7, -1..1]");
+  EXPECT_EQ(refusal(cfg, point_env(10)), "(loaded)");
+
+  // The same file as version 2 wrote it: without the scales block, which sits after the flags field.
+  std::ifstream in(path, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  in.close();
+  const size_t header = 8 + 4 + 8 + (8 + 6) + 3 * 4 + (8 + 2 * 4) + 4 * 4 + (8 + 9) + 4;  // "aacher", {8, 8}, "PointTest"
+  const size_t scales = 4 * 4 + 2 * (8 + 2 * 4);
+  float max_u = 0;
+  std::memcpy(&max_u, bytes.data() + header, 4);
+  ASSERT_EQ(max_u, 1.5f) << "the scales block is not where this test expects it";
+  std::string v2 = bytes.substr(0, header) + bytes.substr(header + scales, bytes.size() - 8 - header - scales);
+  const uint32_t two = 2;
+  const uint64_t size = v2.size() + 8;
+  std::memcpy(v2.data() + 8, &two, 4);
+  std::memcpy(v2.data() + 12, &size, 8);
+  const uint64_t sum = aacher::fnv1a64(v2.data(), v2.size());
+  v2.append(reinterpret_cast<const char *>(&sum), 8);
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << v2;
+  LearnerConfig other = cfg;
+  other.max_u = 1.7f;  // unchecked: the file does not say
+  Learner b("aacher", other, point_env(10), &reward.table, 3);
+  b.load(path);
+  EXPECT_EQ(b.actor_params(), a.actor_params());
+  EXPECT_EQ(b.obs_stats().sumsq, a.obs_stats().sumsq);
   std::filesystem::remove(path);
 }
 

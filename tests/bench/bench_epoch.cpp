@@ -328,7 +328,7 @@ int main(int argc, char **argv) {
     }
   }
   if (g_config.empty()) {
-    g_config = std::string(AACHER_SOURCE_DIR) + "/configs/fetch_push_ddpg_her.yaml";
+    g_config = std::string(BENCH_SOURCE_DIR) + "/configs/fetch_push_ddpg_her.yaml";
     const std::vector<std::string> given = g_sets;  // after the defaults, so they override them
     g_sets = {"agent.id=aacher",          "agent.ensemble=A10C10",        "agent.polyak=0.95",
                 "agent.layernorm=false",    "train.cycles=10",              "train.episodes_per_cycle=2",

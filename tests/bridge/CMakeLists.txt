@@ -7,11 +7,15 @@ if(TARGET aubo_bridge AND TARGET aubo_emulator)
   target_link_libraries(test_bridge PRIVATE aacher_sdk aubo_capsules nlohmann_json::nlohmann_json GTest::gtest_main
                                             Threads::Threads ${CMAKE_DL_LIBS})
   # SLACK_SCALE: the sanitizers slow every call, so the timing bounds' slack is three times as large there.
+  # BRIDGE_TEST_SANITIZED: their runtime provides operator new, which one test replaces otherwise.
   target_compile_definitions(test_bridge PRIVATE BRIDGE_PLUGIN="$<TARGET_FILE:aubo_bridge>"
                                                  AUBO_EMULATOR="$<TARGET_FILE:aubo_emulator>"
-                                                 SLACK_SCALE=$<IF:$<BOOL:${AACHER_SANITIZE}>,3,1>)
+                                                 SLACK_SCALE=$<IF:$<BOOL:${AACHER_SANITIZE}>,3,1>
+                                                 BRIDGE_TEST_SANITIZED=$<BOOL:${AACHER_SANITIZE}>
+                                                 AACHER_AUBO_URDF="${AACHER_AUBO_URDF}")
   add_dependencies(test_bridge aubo_bridge aubo_emulator)
-  gtest_discover_tests(test_bridge TEST_PREFIX "bridge." DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 60)
+  # 60 s is plenty in Release; a test that starts several emulators took longer under ASan on a loaded machine
+  gtest_discover_tests(test_bridge TEST_PREFIX "bridge." DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120)
 
   if(TARGET aacher)
     add_test(NAME bridge.check_plugin
@@ -24,6 +28,11 @@ if(TARGET aubo_bridge AND TARGET aubo_emulator)
              COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/eval_on_bridge.sh $<TARGET_FILE:aubo_emulator>
                      $<TARGET_FILE:aacher> ${PROJECT_SOURCE_DIR}/configs/aubo_bridge_eval.yaml)
     set_tests_properties(bridge.train_and_eval_on_emulator PROPERTIES TIMEOUT 120)
+    add_test(NAME bridge.sigterm_stops_the_arm
+             COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/sigterm_on_bridge.sh $<TARGET_FILE:aubo_emulator>
+                     $<TARGET_FILE:aacher> ${PROJECT_SOURCE_DIR}/configs/aubo_bridge_eval.yaml
+                     $<IF:$<BOOL:${AACHER_SANITIZE}>,3,1>)
+    set_tests_properties(bridge.sigterm_stops_the_arm PROPERTIES TIMEOUT 120)
     # The config's hardware section (Simbody + the bridge on the emulator) and sim checkpoints on the bridge;
     # they need simbody_aubo and the agent plugins in <build>/plugins.
     if(TARGET simbody_aubo)

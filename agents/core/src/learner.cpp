@@ -94,9 +94,9 @@ Learner::Learner(std::string agent_id, const LearnerConfig &config, const EnvSha
   w.critic_in.assign(Ic * 2 * B, 0.0f);
   w.target_critic_in.assign(Ic * B, 0.0f);
   w.actor_tr = actor_.make_trace(B);
-  w.target_actor_tr = actor_.make_trace(B);
   w.critic_tr = critic_.make_trace(2 * B);
-  w.target_critic_tr = critic_.make_trace(B);
+  w.target_actor_out.assign(size_t(cfg_.actors) * A * B, 0.0f);
+  w.target_critic_out.assign(size_t(cfg_.critics) * B, 0.0f);
   w.pi.assign(size_t(cfg_.actors) * A * B, 0.0f);
   w.target_pi.assign(size_t(cfg_.actors) * A * B, 0.0f);
   w.ubar.assign(size_t(A) * B, 0.0f);
@@ -144,8 +144,8 @@ void Learner::grow(ActBuffers &b, uint32_t n) const {
   b.in.assign(Ia * n, 0.0f);
   b.cin.assign(Ic * n, 0.0f);
   b.u.assign(size_t(env_.action_dim) * n, 0.0f);
-  b.actor_tr = actor_.make_trace(n);
-  b.critic_tr = critic_.make_trace(n);
+  b.actor_out.assign(size_t(cfg_.actors) * env_.action_dim * n, 0.0f);
+  b.critic_out.assign(size_t(cfg_.critics) * n, 0.0f);
 }
 
 void Learner::act_actors(const float *actors, const Normaliser &os, const Normaliser &gs, ActBuffers &b,
@@ -156,15 +156,16 @@ void Learner::act_actors(const float *actors, const Normaliser &os, const Normal
   const uint32_t D = cfg_.actors;
   grow(b, n);
   for (uint32_t k = 0; k < n; ++k) normalise_og(os, gs, obs + size_t(k) * O, goal + size_t(k) * G, &b.in[k * Ia]);
-  auto forward = [&](size_t i) { actor_.forward(uint32_t(i), actors, b.in.data(), n, b.actor_tr); };
+  const size_t astride = size_t(A) * b.cap;
+  auto infer = [&](size_t i) { actor_.infer(uint32_t(i), actors, b.in.data(), 0, n, &b.actor_out[i * astride]); };
   if (pool)
-    pool->run(D, forward);
+    pool->run(D, infer);
   else
-    for (uint32_t i = 0; i < D; ++i) forward(i);
+    for (uint32_t i = 0; i < D; ++i) infer(i);
   const float mu = cfg_.max_u;
   std::fill(b.u.begin(), b.u.begin() + size_t(A) * n, 0.0f);
   for (uint32_t i = 0; i < D; ++i) {
-    const float *out = actor_.output(i, b.actor_tr);
+    const float *out = &b.actor_out[i * astride];
     for (size_t k = 0; k < size_t(A) * n; ++k) b.u[k] += mu * std::tanh(out[k]);
   }
   for (size_t k = 0; k < size_t(A) * n; ++k) b.u[k] /= float(D);
@@ -195,10 +196,10 @@ void Learner::act(uint32_t n, const float *obs, const float *goal, bool explore,
     std::copy_n(&b.in[s * Ia], Ia, &b.cin[s * Ic]);
     for (uint32_t k = 0; k < A; ++k) b.cin[s * Ic + Ia + k] = b.u[size_t(s) * A + k] / mu;
   }
-  pool_.run(P, [&](size_t j) { critic_.forward(uint32_t(j), critic_p_.data(), b.cin.data(), n, b.critic_tr); });
+  pool_.run(P, [&](size_t j) { critic_.infer(uint32_t(j), critic_p_.data(), b.cin.data(), 0, n, &b.critic_out[j * b.cap]); });
   for (uint32_t s = 0; s < n; ++s) {
     float sum = 0.0f;
-    for (uint32_t j = 0; j < P; ++j) sum += critic_.output(j, b.critic_tr)[s];
+    for (uint32_t j = 0; j < P; ++j) sum += b.critic_out[j * b.cap + s];
     q[s] = sum / float(P);
   }
 }

@@ -13,14 +13,15 @@ namespace aacher::learning {
 struct Learner::ActBuffers {
   uint32_t cap = 0;
   AlignedFloats in, cin, u;  // normalised (o, g); the same with the action / max_u (for q); the actions
-  EnsembleMlp::Trace actor_tr, critic_tr;
+  AlignedFloats actor_out, critic_out;  // per member action_dim x cap, and cap
 };
 
 struct Learner::Work {
   uint32_t B;  // batch_size
   Batch batch;
   AlignedFloats actor_in, actor_in2, critic_in, target_critic_in;  // one column per sample
-  EnsembleMlp::Trace actor_tr, target_actor_tr, critic_tr, target_critic_tr;
+  EnsembleMlp::Trace actor_tr, critic_tr;  // the nets that get a backward pass
+  AlignedFloats target_actor_out, target_critic_out;  // per member action_dim x B, and B
   AlignedFloats pi, target_pi;          // per actor: action_dim x B (max_u * tanh)
   AlignedFloats ubar, target_ubar;      // action_dim x B
   AlignedFloats q, y;                   // B

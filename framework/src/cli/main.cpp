@@ -1,5 +1,6 @@
 // The `aacher` CLI: parses the command line and hands each subcommand over. Exit codes: 0 success, 2 usage or
-// config error, 1 runtime failure (a plugin that fails, a failed check, a run that breaks).
+// config error, 1 runtime failure (a plugin that fails, a failed check, a run that breaks), 128 + the signal when
+// SIGINT/SIGTERM stopped train, eval or render.
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -9,6 +10,7 @@
 #include "cli/plugins_command.hpp"
 #include "cli/run_commands.hpp"
 #include "common/config_error.hpp"
+#include "common/layout.hpp"
 #include "common/log.hpp"
 #include "sweep/report.hpp"
 #include "sweep/sweep.hpp"
@@ -45,9 +47,11 @@ void add_global_options(CLI::App &app, Cli &c) {
   app.failure_message([](const CLI::App *, const CLI::Error &e) {
     return std::string("aacher: error: ") + e.what() + " (see --help)\n";
   });
-  app.footer("Plugins are searched in AACHER_PLUGIN_PATH (colon-separated folders or files), then " AACHER_BUILD_PLUGIN_DIR
-             " and " AACHER_SOURCE_PLUGIN_DIR ".\nExit status: 0 success, 1 runtime failure or failed check, 2 usage or "
-             "config error.");
+  std::string dirs;
+  for (const std::string &d : layout().plugin_dirs) dirs += (dirs.empty() ? "" : " and ") + d;
+  app.footer("Plugins are searched in AACHER_PLUGIN_PATH (colon-separated folders or files), then " + dirs +
+             ".\nExit status: 0 success, 1 runtime failure or failed check, 2 usage or config error, 128 + the "
+             "signal when SIGINT/SIGTERM stopped train, eval or render.");
 }
 
 void add_plugin_commands(CLI::App &app, Cli &c) {
@@ -148,14 +152,26 @@ void add_sweep_commands(CLI::App &app, Cli &c) {
       ->delimiter(',')
       ->type_name("RATES")
       ->capture_default_str();
-  c.report->add_option("--window", rep.window,
-                       "also a table of test success averaged over these epochs (from 0) of each seed, e.g. 15-24")
-      ->type_name("FIRST-LAST");
+  c.report->add_option("--window", rep.windows,
+                       "spans of epochs (from 0), comma-separated: for each, a table of test success averaged over "
+                       "it, per seed, e.g. 15-24 or 0-9,10-19")
+      ->delimiter(',')
+      ->type_name("FIRST-LAST,...");
   c.report->add_option("--budgets", rep.budgets,
                        "numbers of training episodes, comma-separated: for each, a table of test success after that "
                        "many (each seed at its first epoch with as many or more), e.g. 750,2500,5000")
       ->delimiter(',')
       ->type_name("EPISODES");
+  c.report->add_option("--baseline", rep.baseline,
+                       "a setting: beside each cell's update time, its ratio to this setting's in the same env")
+      ->type_name("SETTING");
+  c.report->add_flag("--per-env", rep.per_env,
+                     "also, per env, a table with a column per setting and a row per measure");
+  c.report->add_flag("--per-run", rep.per_run,
+                     "also a table with a row per run: its windows, best epoch, first epoch at each rate, times, "
+                     "machine");
+  c.report->add_flag("--per-epoch", rep.per_epoch,
+                     "also, per metric, a table with a row per run and a column per epoch");
   c.report->add_flag("--no-plots", c.no_plots, "write the tables only (no gnuplot needed)");
 }
 

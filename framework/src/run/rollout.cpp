@@ -6,9 +6,12 @@
 #include <cstring>
 #include <stdexcept>
 
+#include <nlohmann/json.hpp>
+
 #include "aacher/rng.hpp"
 #include "common/clock.hpp"
 #include "common/log.hpp"
+#include "run/interrupt.hpp"
 
 namespace aacher::host {
 
@@ -119,6 +122,17 @@ GoalLayout goal_layout(const aacher_env &env, const std::string &env_id) {
 
 // ---------------------------------------------------------------------------------------------------------
 
+std::string fault_reason(const Episode &episode) {
+  if (!episode.truncated || episode.terminated || episode.info.empty()) return "";
+  const nlohmann::json info = nlohmann::json::parse(episode.info, nullptr, false);
+  if (!info.is_object() || !info.contains("reason")) return "";
+  const nlohmann::json &reason = info["reason"];
+  const std::string text = reason.is_string() ? reason.get<std::string>() : reason.dump();
+  return text.empty() ? "(no reason given)" : text;
+}
+
+// ---------------------------------------------------------------------------------------------------------
+
 void store_episodes(aacher_agent &agent, const std::vector<Episode> &episodes, bool &warned) {
   std::vector<aacher_episode> views;
   std::vector<int32_t> terminated;
@@ -126,6 +140,11 @@ void store_episodes(aacher_agent &agent, const std::vector<Episode> &episodes, b
     views.push_back(e.view());
     terminated.push_back(e.terminated ? 1 : 0);
   }
+  store_episode_views(agent, views, terminated, warned);
+}
+
+void store_episode_views(aacher_agent &agent, const std::vector<aacher_episode> &views,
+                         const std::vector<int32_t> &terminated, bool &warned) {
   const uint32_t n = static_cast<uint32_t>(views.size());
   const auto *ext = static_cast<const aacher_terminal_episodes *>(
       agent.get_extension ? agent.get_extension(&agent, AACHER_TERMINAL_EPISODES_EXTENSION) : nullptr);
@@ -153,8 +172,10 @@ EnvBatch::EnvBatch(std::vector<aacher_env *> envs, const std::string &env_id, un
   try {
     init(envs);
   } catch (...) {
-    for (aacher_env *e : envs)
+    for (aacher_env *e : envs) {
+      unregister_interruptible(e);
       if (e && e->destroy) e->destroy(e);
+    }
     slots_.clear();
     throw;
   }
@@ -175,6 +196,9 @@ void EnvBatch::init(const std::vector<aacher_env *> &envs) {
       throw std::runtime_error("env '" + env_id + "': instance " + std::to_string(i) +
                                " has other shapes than instance 0");
     Slot &s = slots_[i];
+    const auto *stop = static_cast<const aacher_interrupt *>(
+        envs[i]->get_extension ? envs[i]->get_extension(envs[i], AACHER_INTERRUPT_EXTENSION) : nullptr);
+    if (stop && stop->interrupt) register_interruptible(envs[i], stop);
     for (uint32_t n : layout_.tensor_numel) s.tensors.emplace_back(std::max<uint32_t>(n, 1), 0.0f);
     for (auto &t : s.tensors) s.pointers.push_back(t.data());
   }
@@ -186,8 +210,10 @@ void EnvBatch::init(const std::vector<aacher_env *> &envs) {
 }
 
 EnvBatch::~EnvBatch() {
-  for (auto &s : slots_)
+  for (auto &s : slots_) {
+    unregister_interruptible(s.env);
     if (s.env && s.env->destroy) s.env->destroy(s.env);
+  }
 }
 
 void EnvBatch::record_obs(Slot &slot, Episode &ep, uint32_t t) const {
@@ -223,6 +249,9 @@ void EnvBatch::start(const std::vector<uint64_t> &seeds, std::vector<Episode> &o
 }
 
 void EnvBatch::throw_first_error(uint32_t n, const char *what) const {
+  bool failed = false;
+  for (uint32_t i = 0; i < n; ++i) failed = failed || !slots_[i].error.empty();
+  if (failed) check_interrupted();  // an interrupted env fails its call: that is the stop, not an env failure
   for (uint32_t i = 0; i < n; ++i)  // in instance order, so the message does not depend on thread timing
     if (!slots_[i].error.empty())
       throw EnvFailure("env '" + env_id_ + "' instance " + std::to_string(i) + ": " + what + " failed: " +
@@ -286,6 +315,7 @@ void EnvBatch::run(aacher_agent &agent, const std::vector<uint64_t> &seeds, bool
   if (n > slots_.size())
     throw std::runtime_error("rollout of " + std::to_string(n) + " episodes on " + std::to_string(slots_.size()) +
                              " env instances");
+  check_interrupted();
   auto t0 = Clock::now();
   start(seeds, out);
   env_s += seconds_since(t0);
@@ -293,6 +323,7 @@ void EnvBatch::run(aacher_agent &agent, const std::vector<uint64_t> &seeds, bool
   std::vector<uint32_t> live(n), still;
   for (uint32_t i = 0; i < n; ++i) live[i] = i;
   for (uint32_t t = 0; t < layout_.max_episode_steps && !live.empty(); ++t) {
+    check_interrupted();  // SIGINT/SIGTERM: between two steps
     t0 = Clock::now();
     act(agent, snapshot, live, explore, want_q, t);
     const auto t1 = Clock::now();
@@ -319,6 +350,14 @@ void EnvBatch::run(aacher_agent &agent, const std::vector<uint64_t> &seeds, bool
     ep.g.resize(size_t(ep.steps) * L.goal_dim);
     ep.u.resize(size_t(ep.steps) * L.action_dim);
   }
+}
+
+std::optional<EnvFailure> fault_of(const EnvBatch &envs, const std::vector<Episode> &episodes, size_t k) {
+  const std::string why = fault_reason(episodes[k]);
+  if (why.empty()) return std::nullopt;
+  return EnvFailure("env '" + envs.env_id() + "' instance " + std::to_string(k) + ": episode ended by a fault at step " +
+                    std::to_string(episodes[k].steps) + " of " + std::to_string(envs.layout().max_episode_steps) +
+                    ": " + why);
 }
 
 }  // namespace aacher::host

@@ -7,9 +7,14 @@
 #ifndef AACHER_PLUGIN_HPP
 #define AACHER_PLUGIN_HPP
 
+#include <dlfcn.h>
+
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <functional>
 #include <memory>
 #include <stdexcept>
@@ -41,6 +46,36 @@ inline void log(aacher_log_level level, const std::string &source, const std::st
   const aacher_host *h = host();
   if (h && h->log) h->log(h, level, source.c_str(), message.c_str());
 }
+
+// The file of the loaded library (or program) whose code or data holds `address`, symlinks resolved; "" when
+// there is none. A plugin finds the data installed with it relative to this_library_file() below.
+inline std::string library_file(const void *address) {
+  Dl_info info{};
+  if (!address || dladdr(address, &info) == 0 || !info.dli_fname) return "";
+  std::string file = info.dli_fname;
+  // dladdr gives the name the library was opened by, and argv[0] for the program: a relative one (or a bare name
+  // found on PATH) no longer says where it is, so take the kernel's name of the mapping that holds the address.
+  if (file.empty() || file[0] != '/') {
+    file.clear();
+    std::ifstream maps("/proc/self/maps");
+    const auto a = reinterpret_cast<uintptr_t>(address);
+    for (std::string line; file.empty() && std::getline(maps, line);) {
+      unsigned long long lo = 0, hi = 0;
+      const size_t slash = line.find('/');
+      if (std::sscanf(line.c_str(), "%llx-%llx", &lo, &hi) == 2 && lo <= a && a < hi && slash != std::string::npos)
+        file = line.substr(slash);
+    }
+  }
+  std::error_code ec;
+  const std::filesystem::path real = std::filesystem::canonical(file, ec);
+  return ec ? std::string() : real.string();
+}
+
+namespace {
+// The file of the library that calls it (a plugin's own .so): this function has internal linkage, so every
+// library that includes this header holds its own copy and dladdr finds that library.
+inline std::string this_library_file() { return library_file(reinterpret_cast<const void *>(&this_library_file)); }
+}  // namespace
 
 // Read-only view of the resolved settings passed to create().
 class Settings {
@@ -143,7 +178,12 @@ class Env {
   virtual const aacher_env_spec &spec() const = 0;
   virtual void reset(uint64_t seed, float *const *observations) = 0;
   virtual void step(const float *action, float *const *observations, aacher_step_result &result) = 0;
-  // Extensions other than the goal-env one.
+  // An env whose reset or step can block returns true here; the helper then offers AACHER_INTERRUPT_EXTENSION
+  // and calls interrupt() from the host's thread while reset or step may run on another: make them return (throw)
+  // soon, now and from then on. It must not block, and what it throws is dropped.
+  virtual bool interruptible() const { return false; }
+  virtual void interrupt() {}
+  // Extensions other than the goal-env and interrupt ones.
   virtual const void *extension(const char * /*id*/) { return nullptr; }
 };
 
@@ -249,6 +289,7 @@ inline aacher_status reward_call(const aacher_goal_reward *self, bool success, u
 struct EnvBox {
   aacher_env table{};
   aacher_goal_env goal{};
+  aacher_interrupt interrupt{};
   std::unique_ptr<Env> impl;
   std::string error;
 };
@@ -313,6 +354,7 @@ inline aacher_env *wrap_env(std::unique_ptr<Env> impl, const aacher_descriptor *
     if (!id) return nullptr;
     if (std::strcmp(id, AACHER_GOAL_ENV_EXTENSION) == 0)
       return dynamic_cast<GoalEnv *>(b->impl.get()) ? &b->goal : nullptr;
+    if (std::strcmp(id, AACHER_INTERRUPT_EXTENSION) == 0) return b->impl->interruptible() ? &b->interrupt : nullptr;
     const void *ext = nullptr;
     guard_keep(b->error, [&] { ext = b->impl->extension(id); });
     return ext;
@@ -324,6 +366,13 @@ inline aacher_env *wrap_env(std::unique_ptr<Env> impl, const aacher_descriptor *
     box->goal.desired_goal_index = ix.desired_goal;
     box->goal.create_reward = env_create_reward;
   }
+  // Runs beside another call of the instance: it leaves `error` to that call.
+  box->interrupt.interrupt = [](aacher_env *self) noexcept {
+    try {
+      if (self) env_box(self)->impl->interrupt();
+    } catch (...) {
+    }
+  };
   box->impl = std::move(impl);
   return &box.release()->table;
 }
