@@ -627,6 +627,20 @@ TEST(Train, OverlappedScheduleRollsOutBesideTrainReproduciblyAndResumes) {
   EXPECT_EQ(results(cut.run_dir), results(a.run_dir));
 }
 
+// An env failure on the rollout thread (instance 0's step 15: cycle 1's episodes, collected beside cycle 0's
+// batches) ends the run as on the main thread: with the env's message, nothing of the epoch written.
+TEST(Train, OverlappedScheduleReportsAnEnvFailureOfTheRolloutThread) {
+  Experiment x;
+  x.run_dir = work_dir("failing");
+  x.agent_set = {{"snapshot", 1}};
+  x.env_set = {{"fail_step", 15}};
+  x.train_strings = {{"schedule", "overlapped"}};
+  std::string err;
+  EXPECT_EQ(capture_stderr([&] { return x.train(); }, err), 1);
+  EXPECT_NE(err.find("step 15 failed (fail_step)"), std::string::npos) << err;
+  EXPECT_TRUE(progress_of(x.run_dir).rows.empty());
+}
+
 TEST(Train, OverlappedScheduleRefusedWithoutTheSnapshotOrWithAHardwareShare) {
   Experiment plain;
   plain.run_dir = work_dir("plain");
@@ -1264,6 +1278,35 @@ TEST(Cli, SigtermEndsABlockedStepAndASecondSignalExitsAtOnce) {
   EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count(), 2.0);
   EXPECT_FALSE(fs::exists(destroyed)) << "the second signal did not wait for destroy()";
   EXPECT_NE(log_text().find("aacher: a second signal: exiting at once"), std::string::npos) << log_text();
+#endif
+}
+
+// train.schedule: overlapped: a step of the episodes collected beside train() (instance 0's step 75: epoch 2, cycle
+// 1) blocks; SIGTERM interrupts it on the rollout thread and the run stops as the exact schedule does.
+TEST(Cli, SigtermEndsABlockedStepOfTheOverlappedSchedule) {
+#ifndef EXP_AACHER_BIN
+  GTEST_SKIP() << "the aacher binary is not built in this tree";
+#else
+  const std::string dir = work_dir("cli");
+  const std::string config = write_sigkill_config(dir, 5, 0);
+  const std::string destroyed = (fs::path(dir) / "destroyed").string();
+  const std::string log = (fs::path(dir) / "aacher.log").string();
+  const std::string run = (fs::path(dir) / "overlapped").string();
+  const pid_t pid = spawn_aacher({"train", config, "--run-dir", run, "--set", "train.schedule=overlapped", "--set",
+                                  "agent.snapshot=true", "--set", "env.block_step=75", "--set",
+                                  "env.destroy_log=" + destroyed},
+                                 log);
+  ASSERT_GT(pid, 0);
+  wait_for_rows(run, 1);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const auto t0 = std::chrono::steady_clock::now();
+  kill(pid, SIGTERM);
+  ASSERT_EQ(wait_ending(pid, 20), "exit 143") << aacher::read_file(log);
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 5.0);
+  EXPECT_EQ(lines_of(destroyed), 2u);
+  EXPECT_EQ(progress_of(run).rows.size(), 1u);
+  EXPECT_NE(aacher::read_file(log).find("train: stopped by SIGTERM (exit status 143)"), std::string::npos)
+      << aacher::read_file(log);
 #endif
 }
 
