@@ -110,8 +110,8 @@ typedef struct aacher_terminal_episodes {
  * then acts with that copy and the agent's exploration stream, whatever train() or update_targets() change
  * meanwhile. Threading: act() and last_error() may run on another thread while this instance runs train() or
  * update_targets(), and only those; take() and act() are never called concurrently with each other or with any
- * other function of the instance. A failed call's message is this table's last_error(), not the instance's (so the two threads
- * never write one message). */
+ * other function of the instance. A failed call's message is this table's last_error(), not the instance's (so
+ * the two threads never write one message). */
 
 #define AACHER_POLICY_SNAPSHOT_EXTENSION "aacher.policy_snapshot/1"
 
