@@ -10,6 +10,12 @@
 
 namespace aacher::learning {
 
+struct Learner::ActBuffers {
+  uint32_t cap = 0;
+  AlignedFloats in, cin, u;  // normalised (o, g); the same with the action / max_u (for q); the actions
+  AlignedFloats actor_out, critic_out;  // per member action_dim x cap, and cap
+};
+
 struct Learner::Work {
   uint32_t B;  // batch_size
   Batch batch;
@@ -24,10 +30,12 @@ struct Learner::Work {
   AlignedFloats critic_du;              // per critic action_dim x B: dActorLoss / d(u / max_u)
   AlignedFloats dubar;                  // B x action_dim
   std::unique_ptr<std::atomic<uint32_t>[]> critic_passes;  // backward passes finished per critic
-  // act(), grown to the largest n seen.
-  uint32_t act_cap = 0;
-  AlignedFloats act_in, act_cin, act_u;
-  AlignedFloats act_actor_out, act_critic_out;  // per member action_dim x act_cap, and act_cap
+  // act() and the snapshot's act(), each grown to the largest n seen.
+  ActBuffers act, snap_act;
+  // The policy snapshot: actors and normalisers as take_snapshot() found them.
+  AlignedFloats snap_actors;
+  Normaliser snap_o, snap_g;
+  bool snap_taken = false;
   // store_episodes(): the normaliser's HER samples.
   Batch norm_batch;
 };

@@ -12,6 +12,9 @@
  *                  only under that rule, by the instance's calls or by the caller of the one call it belongs to.
  *   [collective]   a host collective (agent.h): every worker makes the same calls in the same order with the
  *                  same sizes; within a process one call at a time, from any thread.
+ *   [beside-train] an agent extension's function (agent.h, the policy snapshot): may run on a thread of its
+ *                  own while the same instance runs train() or update_targets(), and only those; otherwise as
+ *                  [instance].
  */
 #ifndef AACHER_PLUGIN_H
 #define AACHER_PLUGIN_H
