@@ -33,6 +33,7 @@ namespace {
 using aacher::aubo::ArmJoints;
 using aacher::aubo_reach::Joints;
 using aacher::bridge::BudgetError;
+using aacher::bridge::Interrupted;
 using aacher::bridge::RemoteError;
 using aacher::bridge::RpcError;
 using aacher::bridge::StateStream;
@@ -339,7 +340,10 @@ class BridgeReach : public P::GoalEnv {
  public:
   BridgeReach(const P::Settings &s, bool fixed_goal)
       : fixed_goal_(fixed_goal), model_(load_model(s)), c_(read_config(s, fixed_goal, model_)),
-        spaces_(c_.max_u, c_.max_steps), collisions_(collision_model(c_, model_)), goal_(c_.goal) {}
+        spaces_(c_.max_u, c_.max_steps), collisions_(collision_model(c_, model_)), goal_(c_.goal) {
+    ctl_.set_interrupt(&interrupt_);
+    stream_.set_interrupt(&interrupt_);
+  }
 
   ~BridgeReach() override {
     if (may_move_) stop_arm();
@@ -353,12 +357,18 @@ class BridgeReach : public P::GoalEnv {
     return std::make_unique<aacher::sdk::DistanceReward>(c_.reward);
   }
 
+  // The host's stop (SIGINT, SIGTERM), from another thread: every wait of reset and step ends at once, the call
+  // stops the arm (the stop keeps its own deadline) and fails, and so does every later call.
+  bool interruptible() const override { return true; }
+  void interrupt() override { interrupt_.raise(); }
+
   // Connects (again, after a fault or a link the controller dropped), checks the controller's modes and its
   // acceleration limits, draws the goal and the start, arms the controller's watchdog, moves there and enters
   // servo mode. A controller that is not ready, or a goal or start in collision, makes reset fail with the
   // reason: no episode runs. A failure while the arm may move stops it first.
   void reset(uint64_t seed, float *const *obs) override {
     aacher::aubo_reach::require_buffers(obs, "reset");
+    refuse_if_interrupted("reset");
     done_ = true;
     claim_arm();
     if (seed != AACHER_SEED_NONE) rng_.seed(seed);
@@ -394,11 +404,15 @@ class BridgeReach : public P::GoalEnv {
   // arm and ends the episode truncated, with the reason as {"reason": "..."} in the step info.
   void step(const float *action, float *const *obs, aacher_step_result &r) override {
     aacher::aubo_reach::require_buffers(obs, "step");
+    refuse_if_interrupted("step");
     if (done_) throw std::logic_error("step after the episode ended: call reset first");
     info_.clear();
     bool drop_link = false;  // after an exception of unknown origin the link may be mid-request
     try {
       move_one_step(action);
+    } catch (const Interrupted &) {
+      done_ = true;
+      refuse_if_interrupted("step");
     } catch (const Fault &f) {
       info_ = f.reason;
     } catch (const BudgetError &e) {
@@ -433,6 +447,17 @@ class BridgeReach : public P::GoalEnv {
   }
 
  private:
+  // After the host's interrupt every call fails; the first to see it stops the arm (the links are then mid-request
+  // or in a wait: dropped, like after a fault). The destructor still stops an arm this stop did not confirm.
+  void refuse_if_interrupted(const char *call) {
+    if (!interrupt_.raised()) return;
+    if (may_move_) stop_arm();
+    ctl_.close();
+    stream_.close();
+    release_arm();
+    throw P::Error(AACHER_IO_ERROR, std::string(call) + ": interrupted: the host asked the env to stop");
+  }
+
   // This process's claim on the arm (ProcessClaims, until the instance is destroyed), then this instance's
   // episode among the instances of this process (ArmClaims, until the episode ends).
   void claim_arm() {
@@ -467,6 +492,8 @@ class BridgeReach : public P::GoalEnv {
     try {
       why = not_ready();
     } catch (const RemoteError &) {
+      throw;
+    } catch (const Interrupted &) {
       throw;
     } catch (const RpcError &e) {
       if (fresh) throw;
@@ -646,7 +673,7 @@ class BridgeReach : public P::GoalEnv {
       for (int k = 0; k < kArm; ++k) err = std::max(err, std::fabs(arm_[k] - goal[k]));
       if (err < 0.01) return;
       if (Clock::now() > deadline) throw RpcError("the arm did not reach the start within move_timeout_s");
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      interrupt_.sleep_until(Clock::now() + std::chrono::milliseconds(20));
     }
   }
 
@@ -718,7 +745,7 @@ class BridgeReach : public P::GoalEnv {
         if (const double age = stream_.age_s(); age > c_.watchdog_s) throw stale(age);
       }
     } else {
-      std::this_thread::sleep_until(due);
+      interrupt_.sleep_until(due);
     }
     last_send_ = std::max(due, Clock::now());
   }
@@ -726,6 +753,8 @@ class BridgeReach : public P::GoalEnv {
   void pump_stream(double wait_s) {
     try {
       stream_.pump(wait_s);
+    } catch (const Interrupted &) {
+      throw;
     } catch (const RpcError &e) {
       throw Fault{std::string("state stream fault: ") + e.what()};
     }
@@ -753,7 +782,7 @@ class BridgeReach : public P::GoalEnv {
       const int64_t code = ctl_.servo_joint(q, c_.period, left);
       if (code == 0) return;
       if ((code == arcs::kQueueFull || code == arcs::kBusy) && attempt == 0) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+        interrupt_.sleep_until(Clock::now() + std::chrono::milliseconds(2));
         continue;
       }
       throw Fault{"servoJoint returned " + std::to_string(code) + " (" + arcs::motion_code_name(code) + ")"};
@@ -774,6 +803,7 @@ class BridgeReach : public P::GoalEnv {
   ArmJoints arm_{}, target_{}, previous_target_{};  // measured joints; the last set-point sent, the one before
   ArmJoints controller_acceleration_{};             // RobotConfig.getJointMaxAccelerations, read in reset
   aacher::aubo_reach::Rng rng_;
+  aacher::bridge::Interrupt interrupt_;  // before the links that poll it
   aacher::bridge::Controller ctl_;
   StateStream stream_;
   Clock::time_point last_send_, last_feed_;  // last_feed_: the watchdog's variable last written

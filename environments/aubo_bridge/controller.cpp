@@ -168,6 +168,17 @@ void Controller::feed_watchdog(const std::string &key, int64_t value) {
 }
 
 std::string Controller::stop(double deadline_s, const std::function<void(const std::string &)> &warn) {
+  // The stop keeps its own deadline: the host's interrupt asks for exactly this stop, it must not cut it short.
+  struct Detached {
+    RpcClient &rpc;
+    const Interrupt *interrupt;
+    ~Detached() { rpc.set_interrupt(interrupt); }
+  } detached{rpc_, rpc_.interrupt()};
+  rpc_.set_interrupt(nullptr);
+  return stop_within(deadline_s, warn);
+}
+
+std::string Controller::stop_within(double deadline_s, const std::function<void(const std::string &)> &warn) {
   const auto start = Clock::now();
   const auto deadline = start + duration(deadline_s), half = start + duration(0.5 * deadline_s);
   const std::string method = scoped("MotionControl.stopJoint");

@@ -41,6 +41,8 @@ class Controller {
   bool broken() const { return rpc_.broken(); }
   void close() { rpc_.close(); }
   const std::string &peer() const { return peer_; }
+  // Every call but the stop also ends when `interrupt` is raised (RpcClient::set_interrupt).
+  void set_interrupt(const Interrupt *interrupt) { rpc_.set_interrupt(interrupt); }
 
   // From set_budget until clear_budget, the requests share budget_s seconds: each waits at most what is left of
   // it (and request_timeout_s), and one that finds it spent, or runs out of it, throws BudgetError naming `what`
@@ -63,11 +65,12 @@ class Controller {
   // stopJoint within deadline_s, never throws: on the link when it is up (after a protocol fault the stale
   // answers are skipped), else, or when that gets no answer, once more on a fresh connection. A stop the
   // controller refuses (a non-zero code or an error object) is retried until the deadline, each refusal passed to
-  // `warn`. "" when the controller confirmed the stop, else why not.
+  // `warn`. An interrupt does not shorten it. "" when the controller confirmed the stop, else why not.
   std::string stop(double deadline_s, const std::function<void(const std::string &)> &warn = {});
 
  private:
   void ask_robot_name();  // getRobotNames: the first name scopes every robot call
+  std::string stop_within(double deadline_s, const std::function<void(const std::string &)> &warn);
   nlohmann::json call(const char *name, const nlohmann::json &params, double timeout_s = -1);
   nlohmann::json request(const std::string &method, const nlohmann::json &params, double timeout_s);
   std::string scoped(const char *name) const { return robot_ + "." + name; }

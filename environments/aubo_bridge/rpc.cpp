@@ -6,6 +6,7 @@
 #include <netinet/in.h>
 #include <netinet/tcp.h>
 #include <poll.h>
+#include <sys/eventfd.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -13,6 +14,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <system_error>
 
 namespace aacher::bridge {
 namespace {
@@ -29,6 +31,33 @@ Clock::time_point after(double s) {
 }
 
 }  // namespace
+
+Interrupt::Interrupt() : fd_(::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK)) {
+  if (fd_ < 0) throw std::system_error(errno, std::generic_category(), "eventfd");
+}
+
+Interrupt::~Interrupt() { ::close(fd_); }
+
+void Interrupt::raise() noexcept {
+  raised_.store(true);
+  const uint64_t one = 1;
+  (void)!::write(fd_, &one, sizeof one);  // non-blocking; the count stays above 0, so the fd stays readable
+}
+
+void Interrupt::check() const {
+  if (raised()) throw Interrupted("interrupted: the host asked the env to stop");
+}
+
+void Interrupt::sleep_until(Clock::time_point t) const {
+  for (;;) {
+    check();
+    const auto left = std::chrono::duration_cast<std::chrono::nanoseconds>(t - Clock::now()).count();
+    if (left <= 0) return;
+    const timespec ts{static_cast<time_t>(left / 1000000000), static_cast<long>(left % 1000000000)};
+    pollfd p{fd_, POLLIN, 0};
+    ::ppoll(&p, 1, &ts, nullptr);
+  }
+}
 
 RpcClient::~RpcClient() { close(); }
 
@@ -49,10 +78,16 @@ void RpcClient::fail_timeout(const std::string &what) {
   throw RpcTimeout(peer_ + ": " + what);
 }
 
+void RpcClient::fail_interrupted(const std::string &method) {
+  broken_ = true;  // a request may be in flight: its answer would be taken for the next one's
+  throw Interrupted(peer_ + ": " + method + ": interrupted: the host asked the env to stop");
+}
+
 namespace {
 
-// A connected TCP socket (non-blocking, TCP_NODELAY) to host:port within timeout_s, or RpcError.
-int open_tcp(const std::string &host, int port, double timeout_s) {
+// A connected TCP socket (non-blocking, TCP_NODELAY) to host:port within timeout_s, or RpcError (Interrupted
+// when wake_fd, if >= 0, becomes readable first).
+int open_tcp(const std::string &host, int port, double timeout_s, int wake_fd) {
   const std::string peer = host + ":" + std::to_string(port);
   addrinfo hints{}, *res = nullptr;
   hints.ai_family = AF_INET;
@@ -73,10 +108,14 @@ int open_tcp(const std::string &host, int port, double timeout_s) {
     throw RpcError("cannot connect to " + peer + ": " + std::strerror(e));
   }
   if (rc != 0) {
-    pollfd p{fd, POLLOUT, 0};
-    const int n = ::poll(&p, 1, static_cast<int>(timeout_s * 1000));
+    pollfd p[2] = {{fd, POLLOUT, 0}, {wake_fd, POLLIN, 0}};  // poll ignores a negative fd
+    const int n = ::poll(p, 2, static_cast<int>(timeout_s * 1000));
     int err = 0;
     socklen_t len = sizeof err;
+    if (p[1].revents & POLLIN) {
+      ::close(fd);
+      throw Interrupted("connecting to " + peer + ": interrupted: the host asked the env to stop");
+    }
     if (n <= 0) {
       ::close(fd);
       throw RpcError("cannot connect to " + peer + ": no answer within " + std::to_string(timeout_s) + " s");
@@ -92,13 +131,14 @@ int open_tcp(const std::string &host, int port, double timeout_s) {
   return fd;
 }
 
-// Appends what arrives on fd before the deadline to buf: kData, kTimeout, kClosed (by the peer) or kFailed
-// (errno says why). Retries on EINTR/EAGAIN.
-enum class Read { kData, kTimeout, kClosed, kFailed };
-Read receive(int fd, std::string &buf, Clock::time_point deadline) {
+// Appends what arrives on fd before the deadline to buf: kData, kTimeout, kClosed (by the peer), kFailed (errno
+// says why) or kInterrupted (wake_fd, if >= 0, became readable). Retries on EINTR/EAGAIN.
+enum class Read { kData, kTimeout, kClosed, kFailed, kInterrupted };
+Read receive(int fd, std::string &buf, Clock::time_point deadline, int wake_fd) {
   for (;;) {
-    pollfd p{fd, POLLIN, 0};
-    const int ready = ::poll(&p, 1, ms_left(deadline));
+    pollfd p[2] = {{fd, POLLIN, 0}, {wake_fd, POLLIN, 0}};
+    const int ready = ::poll(p, 2, ms_left(deadline));
+    if (ready > 0 && (p[1].revents & POLLIN)) return Read::kInterrupted;
     if (ready == 0) return Read::kTimeout;
     if (ready < 0 && errno == EINTR) continue;
     char chunk[65536];
@@ -114,7 +154,7 @@ Read receive(int fd, std::string &buf, Clock::time_point deadline) {
 }  // namespace
 
 void RpcClient::connect(const std::string &host, int port, double timeout_s) {
-  attach(open_tcp(host, port, timeout_s), host + ":" + std::to_string(port));
+  attach(open_tcp(host, port, timeout_s, wake_fd()), host + ":" + std::to_string(port));
 }
 
 void RpcClient::attach(int fd, const std::string &peer) {
@@ -129,9 +169,10 @@ void RpcClient::send_request(const std::string &method, const nlohmann::json &pa
   const nlohmann::json req = {{"jsonrpc", "2.0"}, {"id", id}, {"method", method}, {"params", params}};
   const std::string out = req.dump() + "\n";
   for (size_t sent = 0; sent < out.size();) {
-    pollfd p{fd_, POLLOUT, 0};
-    if (Clock::now() >= deadline || ::poll(&p, 1, ms_left(deadline)) <= 0)
-      fail_timeout(method + ": could not send within " + std::to_string(timeout_s) + " s");
+    pollfd p[2] = {{fd_, POLLOUT, 0}, {wake_fd(), POLLIN, 0}};
+    const int ready = Clock::now() >= deadline ? 0 : ::poll(p, 2, ms_left(deadline));
+    if (ready > 0 && (p[1].revents & POLLIN)) fail_interrupted(method);
+    if (ready <= 0) fail_timeout(method + ": could not send within " + std::to_string(timeout_s) + " s");
     const ssize_t n = ::send(fd_, out.data() + sent, out.size() - sent, MSG_NOSIGNAL);
     if (n < 0 && (errno == EAGAIN || errno == EINTR)) continue;
     if (n <= 0) fail(method + ": send failed: " + std::strerror(errno));
@@ -160,7 +201,8 @@ bool RpcClient::next_line(const std::string &method, std::string &line, Clock::t
       skipping_long_ = true;
     }
     if (Clock::now() >= deadline) return false;
-    const Read r = receive(fd_, buf_, deadline);
+    const Read r = receive(fd_, buf_, deadline, wake_fd());
+    if (r == Read::kInterrupted) fail_interrupted(method);
     if (r == Read::kTimeout) return false;
     if (r == Read::kClosed) fail(method + ": connection closed by the controller");
     if (r == Read::kFailed) fail(method + ": receive failed: " + std::strerror(errno));
@@ -181,6 +223,7 @@ nlohmann::json RpcClient::result_of(const std::string &method, const nlohmann::j
 nlohmann::json RpcClient::call(const std::string &method, const nlohmann::json &params, double timeout_s) {
   if (fd_ < 0) throw RpcError(peer_ + ": not connected");
   if (broken_) throw RpcError(peer_ + ": " + method + ": the link failed before; reconnect first");
+  if (interrupt_) interrupt_->check();
   const auto deadline = after(timeout_s);
   const int64_t id = next_id_++;
   send_request(method, params, id, timeout_s);
@@ -220,7 +263,8 @@ void StateStream::close() {
 }
 
 void StateStream::connect(const std::string &host, int port, double timeout_s) {
-  attach(open_tcp(host, port, timeout_s), "state stream " + host + ":" + std::to_string(port));
+  attach(open_tcp(host, port, timeout_s, interrupt_ ? interrupt_->fd() : -1),
+         "state stream " + host + ":" + std::to_string(port));
 }
 
 void StateStream::attach(int fd, const std::string &peer) {
@@ -253,7 +297,8 @@ int StateStream::pump(double wait_s) {
     }
     if (buf_.size() > kMaxLine) fail("a line longer than " + std::to_string(kMaxLine) + " bytes");
     if (!first && Clock::now() >= deadline) return got;  // one read at least: what is there now
-    const Read r = receive(fd_, buf_, deadline);
+    const Read r = receive(fd_, buf_, deadline, interrupt_ ? interrupt_->fd() : -1);
+    if (r == Read::kInterrupted) throw Interrupted(peer_ + ": interrupted: the host asked the env to stop");
     if (r == Read::kTimeout) return got;
     if (r == Read::kClosed) fail("closed by the controller");
     if (r == Read::kFailed) fail(std::string("receive failed: ") + std::strerror(errno));

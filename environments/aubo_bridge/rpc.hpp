@@ -3,6 +3,7 @@
 // RpcError naming what went wrong.
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
@@ -34,6 +35,33 @@ class RpcTimeout : public RpcError {
   using RpcError::RpcError;
 };
 
+// The host asked the env to stop (Interrupt): the call that was waiting ends, and so does every later one.
+class Interrupted : public RpcError {
+ public:
+  using RpcError::RpcError;
+};
+
+// The host's request to stop (AACHER_INTERRUPT_EXTENSION), raised from any thread: an eventfd that every wait of
+// a link polls beside its socket, so a blocked call returns at once; it stays readable, so every later wait
+// returns at once too. A link without one (set_interrupt(nullptr)) waits out its deadlines: the stop's.
+class Interrupt {
+ public:
+  Interrupt();  // std::system_error when no eventfd can be made
+  ~Interrupt();
+  Interrupt(const Interrupt &) = delete;
+  Interrupt &operator=(const Interrupt &) = delete;
+  void raise() noexcept;  // thread-safe, never blocks
+  bool raised() const noexcept { return raised_.load(); }
+  int fd() const { return fd_; }
+  void check() const;  // throws Interrupted when raised
+  // Sleeps until t, by the clock; throws Interrupted when raised before or meanwhile.
+  void sleep_until(std::chrono::steady_clock::time_point t) const;
+
+ private:
+  int fd_ = -1;
+  std::atomic<bool> raised_{false};
+};
+
 class RpcClient {
  public:
   RpcClient() = default;
@@ -46,6 +74,10 @@ class RpcClient {
   // Takes over a connected non-blocking stream socket (the fuzzer's socketpair) in place of connect().
   void attach(int fd, const std::string &peer);
   bool connected() const { return fd_ >= 0; }
+  // Connects, sends and waits also end when `interrupt` is raised (Interrupted, the link then broken); nullptr:
+  // only the deadlines end them. Not owned; set by the env's own thread.
+  void set_interrupt(const Interrupt *interrupt) { interrupt_ = interrupt; }
+  const Interrupt *interrupt() const { return interrupt_; }
   // The link failed (timeout, lost socket, malformed answer): later bytes no longer match requests in order.
   bool broken() const { return broken_; }
   void close();
@@ -61,11 +93,14 @@ class RpcClient {
  private:
   [[noreturn]] void fail(const std::string &what);
   [[noreturn]] void fail_timeout(const std::string &what);
+  [[noreturn]] void fail_interrupted(const std::string &method);
   void send_request(const std::string &method, const nlohmann::json &params, int64_t id, double timeout_s);
   bool next_line(const std::string &method, std::string &line, std::chrono::steady_clock::time_point deadline,
                  bool skip_long);
   nlohmann::json result_of(const std::string &method, const nlohmann::json &answer);
+  int wake_fd() const { return interrupt_ ? interrupt_->fd() : -1; }
   int fd_ = -1;
+  const Interrupt *interrupt_ = nullptr;
   bool broken_ = false;
   bool skipping_long_ = false;  // dropping the rest of an over-long line
   std::string buf_;             // bytes received past the last complete line
@@ -87,6 +122,7 @@ class StateStream {
   // Takes over a connected non-blocking stream socket (the fuzzer's socketpair) in place of connect().
   void attach(int fd, const std::string &peer);
   bool connected() const { return fd_ >= 0; }
+  void set_interrupt(const Interrupt *interrupt) { interrupt_ = interrupt; }  // as RpcClient's
   void close();
   // Reads every sample that arrives within wait_s (0: only what is there now), by the clock: a stream that keeps
   // sending does not extend it; returns how many.
@@ -97,6 +133,7 @@ class StateStream {
  private:
   [[noreturn]] void fail(const std::string &what);
   int fd_ = -1;
+  const Interrupt *interrupt_ = nullptr;
   std::string buf_;
   std::string peer_;
   int64_t samples_ = 0;

@@ -236,6 +236,13 @@ struct Env {
     info = r.info ? r.info : "";
     return s;
   }
+  // The host's stop (AACHER_INTERRUPT_EXTENSION), as its signal watcher calls it; false when not offered.
+  bool interrupt() {
+    const auto *t = static_cast<const aacher_interrupt *>(env->get_extension(env, AACHER_INTERRUPT_EXTENSION));
+    if (!t || !t->interrupt) return false;
+    t->interrupt(env);
+    return true;
+  }
   double distance() const {
     double s = 0;
     for (int j = 0; j < 4; ++j) s += (ag[j] - dg[j]) * (ag[j] - dg[j]);
@@ -647,6 +654,72 @@ TEST(Bridge, AResetThatFailsDuringTheMoveStopsTheArm) {
   EXPECT_EQ(emu.stops(), 1u);
   const auto t = emu.targets();
   EXPECT_EQ(t.back().kind, "stop");
+}
+
+// The host's interrupt (its SIGTERM watcher, from another thread) ends a reset that waits for a blocked arm (up
+// to move_timeout_s 30) at once: the arm is stopped, the reset fails, and every later call fails with nothing sent.
+TEST(Bridge, AnInterruptEndsAResetWaitingForTheArm) {
+  Emulator emu;
+  Env e("AuboReach", emu.port, {{}, {{"move_timeout_s", 30.0}}, {}, {}, {{"start", "random"}}});
+  ASSERT_TRUE(e.env) << e.error;
+  emu.inject("freeze_arm");
+  auto reset = std::async(std::launch::async, [&e] { return e.reset(); });
+  ASSERT_GE(emu.wait_for("move", slack(5)), 0) << "the reset sent no moveJoint";
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // waiting for the arm
+  const auto t0 = Clock::now();
+  ASSERT_TRUE(e.interrupt()) << "the bridge offers no " AACHER_INTERRUPT_EXTENSION;
+  ASSERT_EQ(reset.wait_for(std::chrono::seconds(5)), std::future_status::ready) << "the reset went on";
+  EXPECT_EQ(reset.get(), AACHER_IO_ERROR);
+  EXPECT_LT(seconds_since(t0), slack(0.1)) << "the stop is confirmed at once, it should not take its deadline";
+  EXPECT_NE(e.error.find("interrupted"), std::string::npos) << e.error;
+  EXPECT_EQ(emu.stops(), 1u);
+  EXPECT_EQ(e.reset(), AACHER_IO_ERROR);
+  EXPECT_NE(e.error.find("reset: interrupted"), std::string::npos) << e.error;
+  EXPECT_EQ(emu.count("move"), 1u);
+  EXPECT_EQ(emu.stops(), 1u);
+}
+
+// Interrupted while a step waits for a controller that stopped answering (request_timeout_s 5): the step fails
+// within the stop's own deadline (stop_timeout_s 0.3, old link and a fresh one) instead of the request's, and the
+// stops reach the controller.
+TEST(Bridge, AnInterruptEndsAStepWaitingForTheController) {
+  Emulator emu;
+  Env e("AuboReach", emu.port,
+        {{}, {{"request_timeout_s", 5.0}, {"step_budget_s", 10.0}, {"stop_timeout_s", 0.3}}, {}, {}});
+  ASSERT_TRUE(e.env) << e.error;
+  ASSERT_EQ(e.reset(), AACHER_OK) << e.error;
+  ASSERT_EQ(e.step({0.5f, 0, 0, 0}), AACHER_OK) << e.error;
+  emu.inject("stop_answering");
+  auto step = std::async(std::launch::async, [&e] { return e.step({0.5f, 0, 0, 0}); });
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  const auto t0 = Clock::now();
+  ASSERT_TRUE(e.interrupt());
+  ASSERT_EQ(step.wait_for(std::chrono::seconds(10)), std::future_status::ready);
+  EXPECT_EQ(step.get(), AACHER_IO_ERROR);
+  const double took = seconds_since(t0);
+  EXPECT_LT(took, 0.3 + slack(0.15));
+  EXPECT_NE(e.error.find("step: interrupted"), std::string::npos) << e.error;
+  EXPECT_GE(emu.stops(), 1u);
+  EXPECT_EQ(e.step({0.5f, 0, 0, 0}), AACHER_IO_ERROR);
+  EXPECT_EQ(e.reset(), AACHER_IO_ERROR);
+}
+
+// An interrupt between two calls: the next call stops the arm and fails; destroying the env then sends nothing.
+TEST(Bridge, TheCallAfterAnInterruptStopsTheArmAndFails) {
+  Emulator emu;
+  {
+    Env e("AuboReach", emu.port);
+    ASSERT_TRUE(e.env) << e.error;
+    ASSERT_EQ(e.reset(), AACHER_OK) << e.error;
+    ASSERT_EQ(e.step({0.5f, 0, 0, 0}), AACHER_OK) << e.error;
+    ASSERT_TRUE(e.interrupt());
+    const size_t servos = emu.count("servo");
+    EXPECT_EQ(e.step({0.5f, 0, 0, 0}), AACHER_IO_ERROR);
+    EXPECT_NE(e.error.find("step: interrupted"), std::string::npos) << e.error;
+    EXPECT_EQ(emu.count("servo"), servos);
+    EXPECT_EQ(emu.stops(), 1u);
+  }
+  EXPECT_EQ(emu.stops(), 1u);
 }
 
 // The stop keeps its own deadline (stop_timeout_s, one reconnect included) on a controller that stops answering:
