@@ -2,5 +2,5 @@
 # collision check is the capsule model of environments/aubo on the robot model.
 find_package(nlohmann_json 3 REQUIRED)
 
-aacher_add_plugin(aubo_bridge bridge.cpp controller.cpp rpc.cpp)
+aacher_add_plugin(aubo_bridge bridge.cpp checks.cpp claims.cpp controller.cpp rpc.cpp settings.cpp)
 target_link_libraries(aubo_bridge PRIVATE aubo_reach aubo_capsules nlohmann_json::nlohmann_json)
