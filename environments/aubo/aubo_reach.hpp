@@ -1,9 +1,10 @@
 // The AuboReach task (docs/design.md, "AuboReach") as far as the Simbody env and the hardware bridge must agree on
-// it, so a policy meets the same task on both: the action scale, the fixed goal, the task settings, the spaces, the
-// observation, the reward (also shared by step() and the detached compute_reward, so the two agree bit for bit)
-// and the seeded draw of starts and goals.
+// it, so a policy meets the same task on both: the action-to-target step, the joint range, the fixed goal, the task
+// settings, the spaces, the observation, the reward (also shared by step() and the detached compute_reward, so the
+// two agree bit for bit) and the seeded draw of starts and goals. The driven joints are aubo::kDriven/Joints.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstddef>
@@ -11,16 +12,39 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <aacher/plugin.hpp>
 
+#include "joints.hpp"
+
 namespace aacher::aubo_reach {
 
-inline constexpr int kGoalDim = 4;  // the driven joints: shoulder, upperArm, foreArm, wrist1
-using Joints = std::array<double, kGoalDim>;
 inline constexpr double kStepScale = 0.05;  // rad of joint-target change per unit of action
-inline constexpr double kFixedGoal[kGoalDim] = {-0.503, 0.605, -1.676, 1.391};  // AuboReachFixed (paper IV-C)
+inline constexpr double kFixedGoal[aubo::kDriven] = {-0.503, 0.605, -1.676, 1.391};  // AuboReachFixed (paper IV-C)
 inline const char *const kRewardTypes[] = {"dense", "sparse"};
+
+// The task's joint range, rad (the authors' env): the Simbody env's limits within the URDF's, the bridge's default
+// lower/upper.
+inline constexpr double kRange = 1.7;
+inline constexpr double kLower[aubo::kDriven] = {-kRange, -kRange, -kRange, -kRange};
+inline constexpr double kUpper[aubo::kDriven] = {kRange, kRange, kRange, kRange};
+
+// One step's joint-target change for action value a: kStepScale a, a clipped to [-max_u, max_u], 0 if not finite.
+inline double target_change(float a, double max_u) {
+  return kStepScale * (std::isfinite(a) ? std::clamp<double>(a, -max_u, max_u) : 0.0);
+}
+
+// A list setting of one value per driven joint (goal, home, lower, ...), else std::invalid_argument naming it.
+inline aubo::Joints joints_setting(const aacher::sdk::Settings &s, const char *key) {
+  const std::vector<double> v = s.get_list(key);
+  if (v.size() != aubo::kDriven)
+    throw std::invalid_argument(std::string("setting '") + key + "' needs " + std::to_string(aubo::kDriven) +
+                                " values, got " + std::to_string(v.size()));
+  aubo::Joints q{};
+  for (int j = 0; j < aubo::kDriven; ++j) q[j] = v[j];
+  return q;
+}
 
 // The task settings both plugins offer, with the same defaults and ranges (one entry list of an aacher_param array).
 #define AUBO_REACH_TASK_PARAMS                                                                                          \
@@ -32,14 +56,14 @@ inline const char *const kRewardTypes[] = {"dense", "sparse"};
 // The reward: dense -||q - g||, sparse -(||q - g|| > threshold), success ||q - g|| < threshold (rad).
 inline aacher::sdk::DistanceReward make_reward(const aacher::sdk::Settings &s) {
   const bool dense = s.get_string("reward_type") == "dense";
-  return aacher::sdk::DistanceReward(kGoalDim, dense, s.get_float("distance_threshold"));
+  return aacher::sdk::DistanceReward(aubo::kDriven, dense, s.get_float("distance_threshold"));
 }
 
 // The spaces: observation [q, q - g] (8), achieved goal q, desired goal g (4 each), action 4-D in [-max_u, max_u].
 class Spaces : public aacher::sdk::GoalSpaces {
  public:
   Spaces(double max_u, uint32_t max_steps)
-      : GoalSpaces(2 * kGoalDim, kGoalDim, kGoalDim, static_cast<float>(max_u), max_steps) {}
+      : GoalSpaces(2 * aubo::kDriven, aubo::kDriven, aubo::kDriven, static_cast<float>(max_u), max_steps) {}
 };
 
 inline void require_buffers(float *const *obs, const char *where) {
@@ -47,10 +71,10 @@ inline void require_buffers(float *const *obs, const char *where) {
 }
 
 // The observation buffers for joints q and goal g (obs: observation, achieved goal, desired goal).
-inline void write_observation(const Joints &q, const Joints &g, float *const *obs) {
-  for (int j = 0; j < kGoalDim; ++j) {
+inline void write_observation(const aubo::Joints &q, const aubo::Joints &g, float *const *obs) {
+  for (int j = 0; j < aubo::kDriven; ++j) {
     obs[0][j] = static_cast<float>(q[j]);
-    obs[0][kGoalDim + j] = static_cast<float>(q[j] - g[j]);
+    obs[0][aubo::kDriven + j] = static_cast<float>(q[j] - g[j]);
     obs[1][j] = static_cast<float>(q[j]);
     obs[2][j] = static_cast<float>(g[j]);
   }
@@ -121,10 +145,10 @@ class Rng {
 
 // Uniform in [lo, hi) per joint, drawn again while collides(q) (uniform over the free part of the box).
 template <class Collides>
-Joints sample_free(Rng &rng, const Joints &lo, const Joints &hi, Collides collides) {
+aubo::Joints sample_free(Rng &rng, const aubo::Joints &lo, const aubo::Joints &hi, Collides collides) {
   for (int tries = 0; tries < 10000; ++tries) {
-    Joints q{};
-    for (int j = 0; j < kGoalDim; ++j) q[j] = rng.uniform(lo[j], hi[j]);
+    aubo::Joints q{};
+    for (int j = 0; j < aubo::kDriven; ++j) q[j] = rng.uniform(lo[j], hi[j]);
     if (!collides(q)) return q;
   }
   throw std::runtime_error("no collision-free configuration found in 10000 draws");

@@ -8,8 +8,6 @@
 
 namespace aacher::aubo {
 
-const char *const kDrivenJoints[kDriven] = {"shoulder_joint", "upperArm_joint", "foreArm_joint", "wrist1_joint"};
-
 namespace {
 
 constexpr double kGravity = 9.80665;  // m/s^2, along -z

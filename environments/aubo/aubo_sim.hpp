@@ -15,11 +15,6 @@
 
 namespace aacher::aubo {
 
-// The four driven joints, in this order; wrist2_joint and wrist3_joint are held (welded) at 0.
-inline constexpr int kDriven = 4;
-using Joints = std::array<double, kDriven>;
-extern const char *const kDrivenJoints[kDriven];
-
 struct SimOptions {
   std::string urdf;                   // path of aubo_i5.urdf
   double period = 0.05;               // control period, s: one env step

@@ -10,6 +10,7 @@
 #include <Eigen/Geometry>
 
 #include "aacher/robots/model.hpp"
+#include "joints.hpp"
 
 namespace aacher::aubo {
 
@@ -19,12 +20,6 @@ const char *default_urdf();
 // The file a `urdf` setting names: a relative path from the working directory, else from the installed data
 // folder (robots::data_file).
 std::string urdf_file(const std::string &setting);
-
-// The six joints of the arm, in the controller's order (arm joint index 0..5).
-inline constexpr int kArmJoints = 6;
-inline const char *const kArmJointNames[kArmJoints] = {"shoulder_joint", "upperArm_joint", "foreArm_joint",
-                                                       "wrist1_joint",   "wrist2_joint",   "wrist3_joint"};
-using ArmJoints = std::array<double, kArmJoints>;
 
 // A collision capsule: a segment p0-p1 (in its link's frame) swept by radius r.
 struct Capsule {

@@ -18,16 +18,16 @@
 
 namespace {
 
+using aacher::aubo::ArmJoints;
+using aacher::aubo::Joints;
+using aacher::aubo::kArmJoints;
+using aacher::aubo::kDriven;
 using aacher::bridge::ArmClaims;
-using aacher::bridge::ArmJoints;
 using aacher::bridge::BudgetError;
 using aacher::bridge::Config;
 using aacher::bridge::Fault;
 using aacher::bridge::fmt;
 using aacher::bridge::Interrupted;
-using aacher::bridge::Joints;
-using aacher::bridge::kArm;
-using aacher::bridge::kDriven;
 using aacher::bridge::ProcessClaims;
 using aacher::bridge::RemoteError;
 using aacher::bridge::RpcError;
@@ -276,7 +276,7 @@ class BridgeReach : public P::GoalEnv {
       arm_ = ctl_.joints();
       feed_watchdog();
       double err = 0;
-      for (int k = 0; k < kArm; ++k) err = std::max(err, std::fabs(arm_[k] - goal[k]));
+      for (int k = 0; k < kArmJoints; ++k) err = std::max(err, std::fabs(arm_[k] - goal[k]));
       if (err < 0.01) return;
       if (Clock::now() > deadline) throw RpcError("the arm did not reach the start within move_timeout_s");
       interrupt_.sleep_until(Clock::now() + std::chrono::milliseconds(20));

@@ -52,11 +52,11 @@ std::string MotionChecks::collision(const ArmJoints &q) const { return collision
 
 std::string MotionChecks::path_collision(const ArmJoints &from, const ArmJoints &to) const {
   double span = 0;
-  for (int k = 0; k < kArm; ++k) span = std::max(span, std::fabs(to[k] - from[k]));
+  for (int k = 0; k < kArmJoints; ++k) span = std::max(span, std::fabs(to[k] - from[k]));
   const int n = std::max(1, static_cast<int>(std::ceil(span / 0.02)));
   for (int i = 1; i <= n; ++i) {
     ArmJoints q{};
-    for (int k = 0; k < kArm; ++k) q[k] = from[k] + (to[k] - from[k]) * i / n;
+    for (int k = 0; k < kArmJoints; ++k) q[k] = from[k] + (to[k] - from[k]) * i / n;
     if (std::string c = collision(q); !c.empty()) return c;
   }
   return "";
@@ -72,9 +72,8 @@ ArmJoints MotionChecks::next_target(const float *action, const ArmJoints &target
   Joints want{};
   for (int j = 0; j < kDriven; ++j) {
     const int k = c_.driven[j];
-    const double a = std::isfinite(action[j]) ? std::clamp<double>(action[j], -c_.max_u, c_.max_u) : 0.0;
     const double last = target[k] - previous[k];
-    const double move = std::clamp(aubo_reach::kStepScale * a, last - change, last + change);
+    const double move = std::clamp(aubo_reach::target_change(action[j], c_.max_u), last - change, last + change);
     const double led = std::clamp(target[k] + move, arm[k] - c_.max_lead, arm[k] + c_.max_lead);
     want[j] = std::clamp(led, c_.lo[j], c_.hi[j]);
   }
@@ -85,7 +84,7 @@ ArmJoints MotionChecks::next_target(const float *action, const ArmJoints &target
 // limits), and its change of speed must be within the controller's acceleration limits.
 void MotionChecks::check_motion(const ArmJoints &next, const ArmJoints &target, const ArmJoints &previous,
                                 const ArmJoints &controller_acceleration) const {
-  for (int k = 0; k < kArm; ++k) {
+  for (int k = 0; k < kArmJoints; ++k) {
     const double v = std::fabs(next[k] - target[k]) / c_.period, vmax = c_.velocity_limit[k] * c_.speed_fraction;
     if (v > vmax)
       throw Fault{"velocity limit: joint " + std::to_string(k + 1) + " would need " + fmt(v) + " rad/s > " +

@@ -32,13 +32,6 @@ int resolve_port(int64_t port) {
   return static_cast<int>(v);
 }
 
-std::vector<double> four(const sdk::Settings &s, const char *key) {
-  std::vector<double> v = s.get_list(key);
-  if (v.size() != kDriven)
-    throw std::invalid_argument(std::string("setting '") + key + "' needs 4 values, got " + std::to_string(v.size()));
-  return v;
-}
-
 // The robot description's joint of arm joint k (its name in aubo::kArmJointNames), with position and velocity
 // limits, else std::invalid_argument naming the file.
 const robots::Joint &urdf_joint(const robots::RobotModel &model, int k) {
@@ -52,7 +45,7 @@ const robots::Joint &urdf_joint(const robots::RobotModel &model, int k) {
 
 // lower/upper inside the robot description's limits of each driven joint; the velocity limits from it too.
 void check_against_urdf(const robots::RobotModel &model, Config &c) {
-  for (int k = 0; k < kArm; ++k) c.velocity_limit[k] = urdf_joint(model, k).velocity;
+  for (int k = 0; k < kArmJoints; ++k) c.velocity_limit[k] = urdf_joint(model, k).velocity;
   for (int j = 0; j < kDriven; ++j) {
     const robots::Joint &joint = urdf_joint(model, c.driven[j]);
     for (const auto &[key, v] : {std::pair<const char *, double>{"lower", c.lo[j]}, {"upper", c.hi[j]}})
@@ -64,14 +57,16 @@ void check_against_urdf(const robots::RobotModel &model, Config &c) {
 }
 
 void read_joint_lists(const sdk::Settings &s, bool fixed_goal, Config &c) {
-  const auto lo = four(s, "lower"), hi = four(s, "upper"), dj = four(s, "driven_joints"), home = four(s, "home");
+  using aubo_reach::joints_setting;
+  const Joints lo = joints_setting(s, "lower"), hi = joints_setting(s, "upper");
+  const Joints dj = joints_setting(s, "driven_joints"), home = joints_setting(s, "home");
   for (int j = 0; j < kDriven; ++j) {
     c.lo[j] = lo[j];
     c.hi[j] = hi[j];
     if (!(c.lo[j] < c.hi[j]))
       throw std::invalid_argument("settings 'lower'/'upper': joint " + std::to_string(j) + " has lower " +
                                   fmt(c.lo[j]) + " >= upper " + fmt(c.hi[j]));
-    if (dj[j] != std::floor(dj[j]) || dj[j] < 0 || dj[j] >= kArm)
+    if (dj[j] != std::floor(dj[j]) || dj[j] < 0 || dj[j] >= kArmJoints)
       throw std::invalid_argument("setting 'driven_joints': " + fmt(dj[j]) + " is not an arm joint index 0..5");
     c.driven[j] = static_cast<int>(dj[j]);
     for (int k = 0; k < j; ++k)
@@ -83,7 +78,7 @@ void read_joint_lists(const sdk::Settings &s, bool fixed_goal, Config &c) {
                                   std::to_string(j));
   }
   if (fixed_goal) {
-    const auto g = four(s, "goal");
+    const Joints g = aubo_reach::joints_setting(s, "goal");
     for (int j = 0; j < kDriven; ++j) {
       c.goal[j] = g[j];
       if (c.goal[j] < c.lo[j] || c.goal[j] > c.hi[j])

@@ -15,9 +15,9 @@
 namespace aacher::bridge {
 
 using aubo::ArmJoints;
-using aubo_reach::Joints;
-inline constexpr int kDriven = aubo_reach::kGoalDim;  // joints the task drives
-inline constexpr int kArm = aubo::kArmJoints;         // joints of the arm
+using aubo::Joints;
+using aubo::kArmJoints;
+using aubo::kDriven;
 
 // The settings, checked: a bad one is an std::invalid_argument naming it.
 struct Config {
@@ -45,8 +45,6 @@ Config read_config(const sdk::Settings &s, bool fixed_goal, const robots::RobotM
 
 // The schema: every setting of AuboReach; AuboReachFixed adds 'goal'.
 inline const char *const kStarts[] = {"home", "random", "current"};
-inline const double kLower[kDriven] = {-1.7, -1.7, -1.7, -1.7};
-inline const double kUpper[kDriven] = {1.7, 1.7, 1.7, 1.7};
 inline const double kDrivenJoints[kDriven] = {0, 1, 2, 3};
 inline const double kHome[kDriven] = {0, 0, 0, 0};
 
@@ -72,9 +70,9 @@ inline const double kHome[kDriven] = {0, 0, 0, 0};
       sdk::param_bool("collisions", true, "refuse goals, starts and set-points the capsule model finds in collision"), \
       sdk::param_string("urdf", aacher::aubo::default_urdf(), nullptr, 0,                                              \
                         "AUBO-i5 URDF: the joint limits and the collision model"),                                     \
-      sdk::param_list("lower", kLower, kDriven, -3.1416, 3.1416,                                                       \
+      sdk::param_list("lower", aubo_reach::kLower, kDriven, -3.1416, 3.1416,                                                       \
                       "lower limits of the driven joints, rad (inside the URDF's)"),                                   \
-      sdk::param_list("upper", kUpper, kDriven, -3.1416, 3.1416,                                                       \
+      sdk::param_list("upper", aubo_reach::kUpper, kDriven, -3.1416, 3.1416,                                                       \
                       "upper limits of the driven joints, rad (inside the URDF's)"),                                   \
       sdk::param_list("driven_joints", kDrivenJoints, kDriven, 0, 5, "arm joint index (0..5) of each task joint"),     \
       sdk::param_string("start", "home", kStarts, 3, "episode start: home, random in the limits, or current"),         \

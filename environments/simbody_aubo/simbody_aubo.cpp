@@ -18,13 +18,9 @@ namespace {
 
 using aacher::aubo::Joints;
 using aacher::aubo::kDriven;
-
-constexpr double kRange = 1.7;      // joint range of the task, rad (the authors' env)
-
 using aacher::aubo_reach::kFixedGoal;
-using aacher::aubo_reach::kStepScale;
+using aacher::aubo_reach::kRange;
 using aacher::aubo_reach::Rng;
-static_assert(kDriven == aacher::aubo_reach::kGoalDim);
 
 // A fixed camera on the arm, as Gymnasium's Fetch camera looks at its arm: from the front right, a little above.
 aacher::robots::Camera aubo_camera() {
@@ -53,13 +49,7 @@ class AuboReach : public aacher::sdk::GoalEnv, public aacher::sdk::Renderable {
     collisions_ = s.get_bool("collisions");
     physics_ = s.get_bool("physics");
     max_steps_ = static_cast<uint32_t>(s.get_int("max_steps"));
-    if (fixed_goal_) {
-      const std::vector<double> g = s.get_list("goal");
-      if (g.size() != kDriven)
-        throw std::invalid_argument("setting 'goal' needs " + std::to_string(kDriven) + " values, got " +
-                                    std::to_string(g.size()));
-      for (int j = 0; j < kDriven; ++j) goal_[j] = g[j];
-    }
+    if (fixed_goal_) goal_ = aacher::aubo_reach::joints_setting(s, "goal");
     try {
       sim_ = std::make_unique<aacher::aubo::AuboSim>(o);
     } catch (const std::exception &e) {
@@ -67,8 +57,8 @@ class AuboReach : public aacher::sdk::GoalEnv, public aacher::sdk::Renderable {
     }
     const Joints lo = sim_->lower_limits(), hi = sim_->upper_limits();
     for (int j = 0; j < kDriven; ++j) {
-      lo_[j] = std::max(-kRange, lo[j]);
-      hi_[j] = std::min(kRange, hi[j]);
+      lo_[j] = std::max(aacher::aubo_reach::kLower[j], lo[j]);
+      hi_[j] = std::min(aacher::aubo_reach::kUpper[j], hi[j]);
     }
     if (fixed_goal_ && collisions_) {
       const std::string c = sim_->collision_at(goal_);
@@ -122,10 +112,8 @@ class AuboReach : public aacher::sdk::GoalEnv, public aacher::sdk::Renderable {
   void step(const float *action, float *const *obs, aacher_step_result &r) override {
     aacher::aubo_reach::require_buffers(obs, "step");
     if (done_) throw std::logic_error("step after the episode ended: call reset first");
-    for (int j = 0; j < kDriven; ++j) {
-      const double a = std::isfinite(action[j]) ? std::clamp<double>(action[j], -max_u_, max_u_) : 0.0;
-      target_[j] = std::clamp(target_[j] + kStepScale * a, lo_[j], hi_[j]);
-    }
+    for (int j = 0; j < kDriven; ++j)
+      target_[j] = std::clamp(target_[j] + aacher::aubo_reach::target_change(action[j], max_u_), lo_[j], hi_[j]);
     if (physics_) {
       sim_->command(target_);
       sim_->advance();
