@@ -1,2 +1,4 @@
 # Programs that are not plugins, one folder each.
-add_subdirectory(aubo_emulator)
+if(TARGET aubo_arcs)  # the emulator answers the bridge's protocol (aubo_bridge/arcs.hpp)
+  add_subdirectory(aubo_emulator)
+endif()
