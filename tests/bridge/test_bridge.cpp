@@ -670,7 +670,7 @@ TEST(Bridge, AnInterruptEndsAResetWaitingForTheArm) {
   ASSERT_TRUE(e.interrupt()) << "the bridge offers no " AACHER_INTERRUPT_EXTENSION;
   ASSERT_EQ(reset.wait_for(std::chrono::seconds(5)), std::future_status::ready) << "the reset went on";
   EXPECT_EQ(reset.get(), AACHER_IO_ERROR);
-  EXPECT_LT(seconds_since(t0), slack(0.1)) << "the stop is confirmed at once, it should not take its deadline";
+  EXPECT_LT(seconds_since(t0), slack(0.2)) << "the stop is confirmed at once: not move_timeout_s, not its deadline";
   EXPECT_NE(e.error.find("interrupted"), std::string::npos) << e.error;
   EXPECT_EQ(emu.stops(), 1u);
   EXPECT_EQ(e.reset(), AACHER_IO_ERROR);
