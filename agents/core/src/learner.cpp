@@ -162,19 +162,20 @@ void Learner::act_actors(const float *actors, const Normaliser &os, const Normal
     pool->run(D, infer);
   else
     for (uint32_t i = 0; i < D; ++i) infer(i);
-  const float mu = cfg_.max_u;
+  const float max_u = cfg_.max_u;
   std::fill(b.u.begin(), b.u.begin() + size_t(A) * n, 0.0f);
   for (uint32_t i = 0; i < D; ++i) {
     const float *out = &b.actor_out[i * astride];
-    for (size_t k = 0; k < size_t(A) * n; ++k) b.u[k] += mu * std::tanh(out[k]);
+    for (size_t k = 0; k < size_t(A) * n; ++k) b.u[k] += max_u * std::tanh(out[k]);
   }
   for (size_t k = 0; k < size_t(A) * n; ++k) b.u[k] /= float(D);
   for (uint32_t s = 0; s < n; ++s) {
     float *u = &b.u[size_t(s) * A];
     if (explore) {
-      for (uint32_t k = 0; k < A; ++k) u[k] = std::clamp(u[k] + cfg_.noise_eps * mu * explore_rng_.normal(), -mu, mu);
+      for (uint32_t k = 0; k < A; ++k)
+        u[k] = std::clamp(u[k] + cfg_.noise_eps * max_u * explore_rng_.normal(), -max_u, max_u);
       if (explore_rng_.uniform() < cfg_.random_eps)
-        for (uint32_t k = 0; k < A; ++k) u[k] = explore_rng_.uniform(-mu, mu);
+        for (uint32_t k = 0; k < A; ++k) u[k] = explore_rng_.uniform(-max_u, max_u);
     }
     for (uint32_t k = 0; k < A; ++k) {
       u[k] = std::clamp(u[k], env_.action_low[k], env_.action_high[k]);
@@ -191,10 +192,10 @@ void Learner::act(uint32_t n, const float *obs, const float *goal, bool explore,
   if (!q) return;
   const uint32_t A = env_.action_dim, P = cfg_.critics;
   const size_t Ia = env_.obs_dim + env_.goal_dim, Ic = Ia + A;
-  const float mu = cfg_.max_u;
+  const float max_u = cfg_.max_u;
   for (uint32_t s = 0; s < n; ++s) {
     std::copy_n(&b.in[s * Ia], Ia, &b.cin[s * Ic]);
-    for (uint32_t k = 0; k < A; ++k) b.cin[s * Ic + Ia + k] = b.u[size_t(s) * A + k] / mu;
+    for (uint32_t k = 0; k < A; ++k) b.cin[s * Ic + Ia + k] = b.u[size_t(s) * A + k] / max_u;
   }
   pool_.run(P, [&](size_t j) { critic_.infer(uint32_t(j), critic_p_.data(), b.cin.data(), 0, n, &b.critic_out[j * b.cap]); });
   for (uint32_t s = 0; s < n; ++s) {
@@ -286,7 +287,7 @@ void Learner::prepare_inputs(const Batch &batch) {
   if (n == 0 || n > w.B) throw std::invalid_argument("batch rows must be in 1..batch_size");
   const uint32_t O = env_.obs_dim, G = env_.goal_dim, A = env_.action_dim;
   const size_t Ia = O + G, Ic = O + G + A;
-  const float inv_mu = 1.0f / cfg_.max_u;
+  const float inv_max_u = 1.0f / cfg_.max_u;
   for (uint32_t b = 0; b < n; ++b) {
     float *a1 = &w.actor_in[b * Ia], *a2 = &w.actor_in2[b * Ia];
     normalise_og(o_stats_, g_stats_, &batch.o[size_t(b) * O], &batch.g[size_t(b) * G], a1);
@@ -295,7 +296,7 @@ void Learner::prepare_inputs(const Batch &batch) {
     std::copy_n(a1, Ia, c1);
     std::copy_n(a1, Ia, c2);
     std::copy_n(a2, Ia, t);
-    for (uint32_t k = 0; k < A; ++k) c1[Ia + k] = batch.u[size_t(b) * A + k] * inv_mu;
+    for (uint32_t k = 0; k < A; ++k) c1[Ia + k] = batch.u[size_t(b) * A + k] * inv_max_u;
   }
 }
 

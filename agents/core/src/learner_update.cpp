@@ -35,7 +35,7 @@ void Learner::forward_all(uint32_t n) {
   Work &w = *w_;
   const uint32_t A = env_.action_dim, D = cfg_.actors, P = cfg_.critics;
   const size_t Ia = env_.obs_dim + env_.goal_dim, Ic = Ia + A;
-  const float mu = cfg_.max_u;
+  const float max_u = cfg_.max_u;
   const size_t stride = size_t(A) * w.B;
   const uint32_t chunks = (n + kChunk - 1) / kChunk;
   // First what needs no other net's output: actors, target actors, and the critics on (o, g, u).
@@ -57,7 +57,7 @@ void Learner::forward_all(uint32_t n) {
       out = actor_.output(i, w.actor_tr);
     }
     float *pi = (target ? w.target_pi : w.pi).data() + i * stride;
-    for (size_t k = size_t(col0) * A; k < size_t(col0 + cols) * A; ++k) pi[k] = mu * std::tanh(out[k]);
+    for (size_t k = size_t(col0) * A; k < size_t(col0 + cols) * A; ++k) pi[k] = max_u * std::tanh(out[k]);
   });
   // Mean actions, summed in actor order.
   auto mean_of = [&](const AlignedFloats &pis, AlignedFloats &ubar) {
@@ -70,8 +70,8 @@ void Learner::forward_all(uint32_t n) {
   mean_of(w.target_pi, w.target_ubar);
   for (uint32_t b = 0; b < n; ++b)
     for (uint32_t k = 0; k < A; ++k) {
-      w.critic_in[(n + b) * Ic + Ia + k] = w.ubar[size_t(b) * A + k] / mu;
-      w.target_critic_in[b * Ic + Ia + k] = w.target_ubar[size_t(b) * A + k] / mu;
+      w.critic_in[(n + b) * Ic + Ia + k] = w.ubar[size_t(b) * A + k] / max_u;
+      w.target_critic_in[b * Ic + Ia + k] = w.target_ubar[size_t(b) * A + k] / max_u;
     }
   // Then the critics on (o, g, mean mu) and the target critics on (o2, g, mean mu').
   pool_.run(size_t(2 * P) * chunks, [&](size_t task) {
@@ -84,7 +84,7 @@ void Learner::forward_all(uint32_t n) {
   });
 }
 
-Losses Learner::losses_from_forward(const Batch &batch, bool fill_douts) {
+Losses Learner::losses_from_forward(const Batch &batch) {
   Work &w = *w_;
   const uint32_t n = batch.n, A = env_.action_dim, P = cfg_.critics;
   const float clip_lo = cfg_.clip_return ? -1.0f / (1.0f - cfg_.gamma) : -std::numeric_limits<float>::infinity();
@@ -101,44 +101,50 @@ Losses Learner::losses_from_forward(const Batch &batch, bool fill_douts) {
     q /= float(P);
     qpi /= float(P);
     tq /= float(P);
-    // No bootstrap past a terminal state; with done = 0 the factor is gamma exactly (the same bits as before).
+    // No bootstrap past a terminal state; with done = 0 the factor is gamma exactly.
     const float y = std::clamp(batch.r[b] + cfg_.gamma * (1.0f - batch.done[b]) * tq, clip_lo, clip_hi);
     w.q[b] = q;
     w.y[b] = y;
     critic_loss += double(y - q) * double(y - q);
     q_pi_sum += qpi;
   }
-  const float inv_mu = 1.0f / cfg_.max_u;
-  for (size_t k = 0; k < size_t(A) * n; ++k) l2 += double(w.ubar[k] * inv_mu) * double(w.ubar[k] * inv_mu);
+  const float inv_max_u = 1.0f / cfg_.max_u;
+  for (size_t k = 0; k < size_t(A) * n; ++k) l2 += double(w.ubar[k] * inv_max_u) * double(w.ubar[k] * inv_max_u);
   Losses losses;
   losses.critic = float(critic_loss / n);
   losses.actor = float(-q_pi_sum / n + cfg_.action_l2 * l2 / (double(n) * A));
-  if (fill_douts) {
-    // d critic_loss / d Q_j = -2 (y - Q) / (n P) for each critic; d actor_loss / d Qpi_j = -1 / (n P).
-    for (uint32_t b = 0; b < n; ++b) {
-      w.critic_dout[b] = -2.0f * (w.y[b] - w.q[b]) / (float(n) * float(P));
-      w.critic_dout[n + b] = -1.0f / (float(n) * float(P));
-    }
-  }
   return losses;
 }
 
-Losses Learner::compute_gradients(const Batch &batch) { return gradients(batch, false); }
+// d critic_loss / d Q_j = -2 (y - Q) / (n P) for each critic; d actor_loss / d Qpi_j = -1 / (n P), from the y
+// and Q of the last losses_from_forward().
+void Learner::loss_output_gradients(uint32_t n) {
+  Work &w = *w_;
+  const uint32_t P = cfg_.critics;
+  for (uint32_t b = 0; b < n; ++b) {
+    w.critic_dout[b] = -2.0f * (w.y[b] - w.q[b]) / (float(n) * float(P));
+    w.critic_dout[n + b] = -1.0f / (float(n) * float(P));
+  }
+}
 
-Losses Learner::gradients(const Batch &batch, bool step) {
-  // step: apply each member's Adam step in the task that finishes its gradient, while it is in cache. Only
-  // without a collective (gradients must be all-reduced first); element-wise, so the bits are the same.
+Losses Learner::compute_gradients(const Batch &batch) { return gradients(batch, AdamStep::kLater); }
+
+Losses Learner::gradients(const Batch &batch, AdamStep adam) {
+  // kInEachTask: apply each member's Adam step in the task that finishes its gradient, while it is in cache.
+  // Only without a collective (gradients must be all-reduced first); element-wise, so the bits are the same.
+  const bool step = adam == AdamStep::kInEachTask;
   Work &w = *w_;
   const float a_critic = step ? critic_adam_.begin_step() : 0.0f;
   const float a_actor = step ? actor_adam_.begin_step() : 0.0f;
   prepare_inputs(batch);
   forward_all(batch.n);
-  const Losses losses = losses_from_forward(batch, true);
+  const Losses losses = losses_from_forward(batch);
+  loss_output_gradients(batch.n);
   const uint32_t n = batch.n, A = env_.action_dim, D = cfg_.actors, P = cfg_.critics;
   const uint32_t Ia = env_.obs_dim + env_.goal_dim;
   const size_t stride = size_t(A) * w.B;
-  const float mu = cfg_.max_u, inv_mu = 1.0f / mu;
-  const float l2_scale = 2.0f * cfg_.action_l2 / (mu * mu * float(n) * float(A));
+  const float max_u = cfg_.max_u, inv_max_u = 1.0f / max_u;
+  const float l2_scale = 2.0f * cfg_.action_l2 / (max_u * max_u * float(n) * float(A));
   std::atomic<uint32_t> du_left{P};
   std::atomic<bool> du_ready{false};
   for (uint32_t j = 0; j < P; ++j) w.critic_passes[j].store(0, std::memory_order_relaxed);
@@ -154,7 +160,7 @@ Losses Learner::gradients(const Batch &batch, bool step) {
       for (uint32_t k = 0; k < A; ++k) {
         float s = 0.0f;
         for (uint32_t j = 0; j < P; ++j) s += w.critic_du[j * stride + size_t(b) * A + k];
-        w.dubar[size_t(b) * A + k] = s * inv_mu + l2_scale * w.ubar[size_t(b) * A + k];
+        w.dubar[size_t(b) * A + k] = s * inv_max_u + l2_scale * w.ubar[size_t(b) * A + k];
       }
   };
   // Tasks in claim order: the actor-loss pass of every critic (input gradients wrt the action only), the
@@ -190,7 +196,7 @@ Losses Learner::gradients(const Batch &batch, bool step) {
     spin_until(du_ready);
     const float *pi = w.pi.data() + i * stride;
     float *dz = w.actor_dout.data() + i * stride;
-    for (size_t k = 0; k < size_t(A) * n; ++k) dz[k] = w.dubar[k] / float(D) * (mu - pi[k] * pi[k] * inv_mu);
+    for (size_t k = 0; k < size_t(A) * n; ++k) dz[k] = w.dubar[k] / float(D) * (max_u - pi[k] * pi[k] * inv_max_u);
     Backward bw;
     bw.ncols = n;
     bw.dout = dz;
@@ -206,9 +212,9 @@ Losses Learner::gradients(const Batch &batch, bool step) {
 Losses Learner::train_batch(const Batch &batch) {
   Losses losses;
   if (!collective_) {
-    losses = gradients(batch, true);
+    losses = gradients(batch, AdamStep::kInEachTask);
   } else {
-    losses = gradients(batch, false);
+    losses = gradients(batch, AdamStep::kLater);
     allreduce(critic_g_);
     allreduce(actor_g_);
     critic_adam_.update(critic_p_.data(), critic_g_.data(), &pool_);
@@ -237,7 +243,7 @@ Losses Learner::take_mean_losses() {
 Losses LearnerProbe::evaluate(const Batch &batch) {
   l_.prepare_inputs(batch);
   l_.forward_all(batch.n);
-  return l_.losses_from_forward(batch, false);
+  return l_.losses_from_forward(batch);
 }
 
 float LearnerProbe::actor_loss_at(const Batch &batch, const float *u) {
@@ -245,11 +251,11 @@ float LearnerProbe::actor_loss_at(const Batch &batch, const float *u) {
   l_.prepare_inputs(batch);
   const uint32_t n = batch.n, A = l_.env_.action_dim, P = l_.cfg_.critics;
   const size_t Ia = l_.env_.obs_dim + l_.env_.goal_dim, Ic = Ia + A;
-  const float inv_mu = 1.0f / l_.cfg_.max_u;
+  const float inv_max_u = 1.0f / l_.cfg_.max_u;
   double l2 = 0.0, qsum = 0.0;
   for (uint32_t b = 0; b < n; ++b)
     for (uint32_t k = 0; k < A; ++k) {
-      const float v = u[size_t(b) * A + k] * inv_mu;
+      const float v = u[size_t(b) * A + k] * inv_max_u;
       w.critic_in[(n + b) * Ic + Ia + k] = v;
       l2 += double(v) * v;
     }

@@ -20,15 +20,15 @@ namespace fs = std::filesystem;
 namespace aacher::host {
 
 SyncProbe sync_probe(TrainRun &run) {
-  return {run.s.agent, &run.s.envs->layout(), &run.eps, run.in.seed, run.in.agent_id};
+  return {run.session.agent, &run.session.envs->layout(), &run.eps, run.inputs.seed, run.inputs.agent_id};
 }
 
 namespace {
 
 // The run's checks against a checkpoint's host state: each mismatch is named.
 void check_state_matches(const HostState &st, const TrainRun &run, const std::string &where) {
-  const ExperimentInputs &in = run.in;
-  const GoalLayout &L = run.s.envs->layout();
+  const ExperimentInputs &in = run.inputs;
+  const GoalLayout &L = run.session.envs->layout();
   auto refuse = [&](const std::string &what) {
     throw std::runtime_error("cannot resume from " + where + ": " + what);
   };
@@ -43,8 +43,8 @@ void check_state_matches(const HostState &st, const TrainRun &run, const std::st
            std::to_string(L.goal_dim) + "/" + std::to_string(L.action_dim) + "/" +
            std::to_string(L.max_episode_steps) + " now)");
   if (st.seed != in.seed) refuse("it used seed " + std::to_string(st.seed) + ", this config " + std::to_string(in.seed));
-  if (st.workers != run.w.size)
-    refuse("it ran on " + std::to_string(st.workers) + " workers, this run has " + std::to_string(run.w.size));
+  if (st.workers != run.workers.size)
+    refuse("it ran on " + std::to_string(st.workers) + " workers, this run has " + std::to_string(run.workers.size));
   if (st.episodes_per_cycle != run.cfg.episodes_per_cycle || st.cycles != run.cfg.cycles)
     refuse("train.episodes_per_cycle/cycles differ (" + std::to_string(st.episodes_per_cycle) + "/" +
            std::to_string(st.cycles) + " there)");
@@ -62,14 +62,14 @@ bool restore(TrainRun &run, const std::string &stem, HostState &st, std::string 
     return false;
   }
   check_state_matches(st, run, where);
-  const std::string file = run.w.rank == 0 ? st.agent_file : worker_agent_file(stem, run.w);
+  const std::string file = run.workers.rank == 0 ? st.agent_file : worker_agent_file(stem, run.workers);
   const std::string agent_path = (fs::path(checkpoints_dir(run.run_dir)) / file).string();
-  if (run.w.rank != 0 && !fs::exists(agent_path)) {
+  if (run.workers.rank != 0 && !fs::exists(agent_path)) {
     why = "'" + agent_path + "' is missing (every worker restores its own agent file, saved beside rank 0's; the "
           "run folder must be on a file system all ranks share)";
     return false;
   }
-  aacher_agent *agent = run.s.agent;
+  aacher_agent *agent = run.session.agent;
   if (agent->load(agent, agent_path.c_str()) != AACHER_OK) {
     why = "'" + agent_path + "': " + agent_error(*agent, "load");
     return false;
@@ -85,7 +85,7 @@ void resume_from(TrainRun &run, const std::vector<std::string> &candidates, cons
   for (const std::string &stem : candidates) {
     std::string why;
     const bool ok = restore(run, stem, st, why);
-    const int64_t failed = run.w.failures(ok);  // all workers continue from the same epoch
+    const int64_t failed = run.workers.failures(ok);  // all workers continue from the same epoch
     if (ok && failed == 0) {
       used = stem;
       break;
@@ -99,14 +99,14 @@ void resume_from(TrainRun &run, const std::vector<std::string> &candidates, cons
   if (used != candidates.front())
     log_warn("--resume: continuing from the older checkpoint '" + used + "' instead of '" + candidates.front() +
              "'; the epochs after it are run again");
-  if (st.config_hash != config_fingerprint(run.in.resolved_yaml))
+  if (st.config_hash != config_fingerprint(run.inputs.resolved_yaml))
     log_warn("--resume: the config differs from the one '" + run.run_dir +
              "' was started with (--set/--threads?); the results will differ from an uninterrupted run");
   run.start_epoch = st.epoch + 1;
   run.train_episodes = st.train_episodes;
   run.train_batches = st.train_batches;
   run.total_before = st.total_time_s;
-  if (run.w.writes()) run.csv.resume(csv_path, static_cast<size_t>(run.start_epoch));
+  if (run.workers.writes()) run.csv.resume(csv_path, static_cast<size_t>(run.start_epoch));
   log_info("resuming '" + run.run_dir + "' after epoch " + std::to_string(st.epoch + 1) + "/" +
            std::to_string(run.cfg.epochs) + " (its progress.csv row epoch=" + std::to_string(st.epoch) + ")");
 }
@@ -116,7 +116,7 @@ void start_afresh(TrainRun &run, bool resume, const std::string &csv_path) {
   if (!resume && (fs::exists(fs::path(checkpoints_dir(run.run_dir)) / "latest") || fs::exists(csv_path)))
     log_warn("replacing the earlier run in '" + run.run_dir + "'");
   clear_checkpoints(run.run_dir);
-  write_file_atomic((fs::path(run.run_dir) / "config.yaml").string(), run.in.resolved_yaml);
+  write_file_atomic((fs::path(run.run_dir) / "config.yaml").string(), run.inputs.resolved_yaml);
   run.csv.create(csv_path);
 }
 
@@ -151,15 +151,16 @@ void record_machine(const TrainRun &run, bool fresh) {
   const std::string path = (fs::path(run.run_dir) / "machine.txt").string();
   std::string text = !fresh && fs::is_regular_file(path) ? read_file(path) : "";
   if (!text.empty() && text.back() != '\n') text += '\n';
-  write_file_atomic(path, text + "epoch " + std::to_string(run.start_epoch) + ": " + machine_description(run.w) + "\n");
+  write_file_atomic(path,
+                    text + "epoch " + std::to_string(run.start_epoch) + ": " + machine_description(run.workers) + "\n");
 }
 
 void log_plan(const TrainRun &run) {
-  const GoalLayout &L = run.s.envs->layout();
+  const GoalLayout &L = run.session.envs->layout();
   const TrainConfig &c = run.cfg;
-  log_info("train: env '" + run.in.env_id + "' (obs " + std::to_string(L.obs_dim) + ", goal " +
+  log_info("train: env '" + run.inputs.env_id + "' (obs " + std::to_string(L.obs_dim) + ", goal " +
            std::to_string(L.goal_dim) + ", action " + std::to_string(L.action_dim) + ", T " +
-           std::to_string(L.max_episode_steps) + "), agent '" + run.in.agent_id + "', " + std::to_string(c.epochs) +
+           std::to_string(L.max_episode_steps) + "), agent '" + run.inputs.agent_id + "', " + std::to_string(c.epochs) +
            " epochs x " + std::to_string(c.cycles) + " cycles x " + std::to_string(c.episodes_per_cycle) +
            " episodes, " + std::to_string(c.batches_per_cycle) + " batches per cycle, run folder '" + run.run_dir +
            "'");
@@ -211,7 +212,7 @@ void open_run(TrainRun &run, bool resume) {
   const std::string csv_path = (fs::path(run.run_dir) / "progress.csv").string();
   if (resume && !fs::is_directory(run.run_dir))
     throw std::runtime_error("--resume: run folder '" + run.run_dir + "' does not exist");
-  if (run.w.writes()) {
+  if (run.workers.writes()) {
     fs::create_directories(fs::path(run.run_dir) / "checkpoints");
     add_log_file((fs::path(run.run_dir) / "log.txt").string());
   }
@@ -223,26 +224,26 @@ void open_run(TrainRun &run, bool resume) {
     if (candidates.empty())
       log_warn("--resume: '" + run.run_dir + "' has no complete checkpoint; starting from epoch 0");
   }
-  start_session(run.in, run.cfg, run.w, run.s);
+  start_session(run.inputs, run.cfg, run.workers, run.session);
   if (run.cfg.overlapped)  // refused before anything in the folder changes
-    run.snapshot = &policy_snapshot(*run.s.agent, run.in.agent_id, run.w,
-                                    !run.in.hardware.env_id.empty() && run.in.hardware.share > 0);
+    run.snapshot = &policy_snapshot(*run.session.agent, run.inputs.agent_id, run.workers,
+                                    !run.inputs.hardware.env_id.empty() && run.inputs.hardware.share > 0);
   if (!candidates.empty())
     resume_from(run, candidates, csv_path);
-  else if (run.w.writes())
+  else if (run.workers.writes())
     start_afresh(run, resume, csv_path);
-  if (run.w.writes() && run.start_epoch < run.cfg.epochs) record_machine(run, candidates.empty());
+  if (run.workers.writes() && run.start_epoch < run.cfg.epochs) record_machine(run, candidates.empty());
   log_plan(run);
 }
 
 void save_epoch(TrainRun &run, int64_t epoch, double total_s) {
-  const Workers &w = run.w;
+  const Workers &w = run.workers;
   if (run.cfg.sync_check_every > 0) check_in_sync(w, sync_probe(run), run.train_batches, "before the checkpoint");
   const std::string stem = checkpoint_stem(epoch);
   const fs::path dir = checkpoints_dir(run.run_dir);
   if (!w.writes()) fs::create_directories(dir);
   const std::string agent_path = (dir / worker_agent_file(stem, w)).string();
-  aacher_agent *agent = run.s.agent;
+  aacher_agent *agent = run.session.agent;
   const bool saved = agent->save(agent, agent_path.c_str(), run.cfg.save_replay ? AACHER_SAVE_REPLAY : 0) == AACHER_OK;
   // Committed only when every worker's file is in place; otherwise `latest` keeps naming the last good one.
   const int64_t failed = w.failures(saved);
@@ -251,20 +252,20 @@ void save_epoch(TrainRun &run, int64_t epoch, double total_s) {
     throw std::runtime_error("checkpoint of epoch " + std::to_string(epoch) + " not committed: the agent's save() "
                              "failed on " + std::to_string(failed) + " other worker(s)");
   if (!w.writes()) return;
-  const GoalLayout &L = run.s.envs->layout();
+  const GoalLayout &L = run.session.envs->layout();
   HostState st;
   st.epoch = epoch;
-  st.seed = run.in.seed;
+  st.seed = run.inputs.seed;
   st.workers = w.size;
-  st.env_id = run.in.env_id;
-  st.agent_id = run.in.agent_id;
+  st.env_id = run.inputs.env_id;
+  st.agent_id = run.inputs.agent_id;
   st.obs_dim = L.obs_dim;
   st.goal_dim = L.goal_dim;
   st.action_dim = L.action_dim;
   st.max_episode_steps = L.max_episode_steps;
   st.episodes_per_cycle = run.cfg.episodes_per_cycle;
   st.cycles = run.cfg.cycles;
-  st.config_hash = config_fingerprint(run.in.resolved_yaml);
+  st.config_hash = config_fingerprint(run.inputs.resolved_yaml);
   st.train_episodes = run.train_episodes;
   st.train_batches = run.train_batches;
   st.total_time_s = total_s;

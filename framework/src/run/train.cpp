@@ -50,8 +50,8 @@ struct Profile {
 HardwarePlan plan_hardware(const TrainRun &run) {
   HardwarePlan p;
   p.sim_episodes = run.cfg.episodes_per_cycle;
-  if (!run.s.hardware) return p;
-  const HardwareInputs &hw = run.in.hardware;
+  if (!run.session.hardware) return p;
+  const HardwareInputs &hw = run.inputs.hardware;
   if (hw.share > 0)
     p.train_episodes = std::clamp<int64_t>(std::llround(hw.share * double(run.cfg.episodes_per_cycle)), 1,
                                            run.cfg.episodes_per_cycle);
@@ -84,7 +84,7 @@ std::string resume_hint(const TrainRun &run, const std::string &then) {
 // more than hardware.max_failed_episodes in this process stops the run, between checkpoints, so its last
 // checkpoint stays the one `--resume` continues from.
 void skip_failed_hardware_episode(TrainRun &run, const EnvFailure &e, const std::string &what) {
-  const HardwareInputs &hw = run.in.hardware;
+  const HardwareInputs &hw = run.inputs.hardware;
   const std::string env = "hardware env '" + hw.env_id + "' (" + hw.plugin + ")";
   ++run.hw_failed;
   run.progress.clear();
@@ -100,7 +100,7 @@ void skip_failed_hardware_episode(TrainRun &run, const EnvFailure &e, const std:
 }
 
 uint64_t seed_of(const TrainRun &run, SeedUse use, int64_t epoch, int64_t cycle, int64_t instance) {
-  return derive_seed(run.in.seed, run.w.rank, use, uint64_t(epoch), uint64_t(cycle), uint64_t(instance));
+  return derive_seed(run.inputs.seed, run.workers.rank, use, uint64_t(epoch), uint64_t(cycle), uint64_t(instance));
 }
 
 // The cycle's exploring episodes into `eps`: the sim instances in lock step, then the hardware share one by one
@@ -109,26 +109,28 @@ uint64_t seed_of(const TrainRun &run, SeedUse use, int64_t epoch, int64_t cycle,
 void collect_episodes(TrainRun &run, int64_t epoch, int64_t cycle, const std::string &label, EpochStats &st,
                       std::vector<Episode> &eps, const aacher_policy_snapshot *snapshot = nullptr) {
   std::vector<uint64_t> seeds;
-  for (int64_t i = 0; i < run.hw.sim_episodes; ++i) seeds.push_back(seed_of(run, SeedUse::train_episode, epoch, cycle, i));
+  for (int64_t i = 0; i < run.hardware.sim_episodes; ++i)
+    seeds.push_back(seed_of(run, SeedUse::train_episode, epoch, cycle, i));
   const auto t0 = Clock::now();
-  if (run.hw.sim_episodes > 0)
-    run.s.envs->run(*run.s.agent, seeds, true, false, eps, nullptr, snapshot);
+  if (run.hardware.sim_episodes > 0)
+    run.session.envs->run(*run.session.agent, seeds, true, false, eps, nullptr, snapshot);
   else
     eps.clear();
   st.rollout_s += seconds_since(t0);
-  for (int64_t k = 0; k < run.hw.train_episodes; ++k) {
+  for (int64_t k = 0; k < run.hardware.train_episodes; ++k) {
     run.progress.show(label + " | cycle " + std::to_string(cycle + 1) + "/" + std::to_string(run.cfg.cycles) +
-                      " | hardware episode " + std::to_string(k + 1) + "/" + std::to_string(run.hw.train_episodes));
-    const uint64_t seed = seed_of(run, SeedUse::train_episode, epoch, cycle, run.hw.sim_episodes + k);
+                      " | hardware episode " + std::to_string(k + 1) + "/" +
+                      std::to_string(run.hardware.train_episodes));
+    const uint64_t seed = seed_of(run, SeedUse::train_episode, epoch, cycle, run.hardware.sim_episodes + k);
     const std::string what =
         label + " cycle " + std::to_string(cycle + 1) + " hardware training episode " + std::to_string(k + 1);
     try {
-      run.s.hardware->run(*run.s.agent, {seed}, true, false, run.hw_eps);
+      run.session.hardware->run(*run.session.agent, {seed}, true, false, run.hw_eps);
     } catch (const EnvFailure &e) {
       skip_failed_hardware_episode(run, e, what);
       continue;
     }
-    if (const std::optional<EnvFailure> fault = fault_of(*run.s.hardware, run.hw_eps, 0)) {
+    if (const std::optional<EnvFailure> fault = fault_of(*run.session.hardware, run.hw_eps, 0)) {
       skip_failed_hardware_episode(run, *fault, what);
       continue;
     }
@@ -138,7 +140,7 @@ void collect_episodes(TrainRun &run, int64_t epoch, int64_t cycle, const std::st
   }
   for (size_t k = 0; k < eps.size(); ++k) {
     st.train_success += eps[k].success ? 1 : 0;
-    if (int64_t(k) < run.hw.sim_episodes) st.env_steps += eps[k].steps;  // env/steps_per_s: the sim's
+    if (int64_t(k) < run.hardware.sim_episodes) st.env_steps += eps[k].steps;  // env/steps_per_s: the sim's
   }
   st.episodes += static_cast<int64_t>(eps.size());
 }
@@ -158,7 +160,7 @@ std::string progress_figures(const TrainRun &run, int64_t epoch, int64_t cycles_
     run_left = epoch_left + double(run.cfg.epochs - epoch - 1) * (double(cycles) * cycle_s + tests_s);
   }
   const double rate = st.train_s > 0 ? double(st.batches) / st.train_s : NAN;
-  return " | episodes " + std::to_string(episodes * run.w.size) + " | " +
+  return " | episodes " + std::to_string(episodes * run.workers.size) + " | " +
          (std::isfinite(rate) ? fixed(rate, rate < 100 ? 1 : 0) : std::string("?")) + " updates/s | ETA epoch " +
          duration_text(epoch_left) + ", run " + duration_text(run_left);
 }
@@ -171,12 +173,12 @@ void show_cycle(TrainRun &run, int64_t epoch, int64_t cycle, const std::string &
 // The cycle's episodes (run.eps) into the replay in one store_episodes call (sim first).
 void store_cycle(TrainRun &run, EpochStats &st) {
   const auto t_store = Clock::now();
-  store_episodes(*run.s.agent, run.eps, run.warned_terminal);
+  store_episodes(*run.session.agent, run.eps, run.warned_terminal);
   st.store_s += seconds_since(t_store);
 }
 
 void train_batches(TrainRun &run, EpochStats &st) {
-  aacher_agent *agent = run.s.agent;
+  aacher_agent *agent = run.session.agent;
   const int64_t per_cycle = run.cfg.batches_per_cycle;
   const auto t0 = Clock::now();
   if (per_cycle > 0 && agent->train(agent, static_cast<uint32_t>(per_cycle)) != AACHER_OK)
@@ -186,13 +188,13 @@ void train_batches(TrainRun &run, EpochStats &st) {
 
 // After the cycle's batches: the periodic sync check under MPI, one target update.
 void finish_cycle(TrainRun &run, EpochStats &st) {
-  aacher_agent *agent = run.s.agent;
+  aacher_agent *agent = run.session.agent;
   const int64_t per_cycle = run.cfg.batches_per_cycle;
   const int64_t before = run.train_batches + st.batches;
   st.batches += per_cycle;
   const int64_t every = run.cfg.sync_check_every;
   if (every > 0 && before / every != (before + per_cycle) / every)
-    check_in_sync(run.w, sync_probe(run), before + per_cycle, "at the periodic check");
+    check_in_sync(run.workers, sync_probe(run), before + per_cycle, "at the periodic check");
   if (agent->update_targets(agent) != AACHER_OK) throw std::runtime_error(agent_error(*agent, "update_targets"));
 }
 
@@ -221,7 +223,8 @@ void run_cycles_overlapped(TrainRun &run, int64_t epoch, const std::string &labe
     if (cycle + 1 == run.cfg.cycles) {
       train_batches(run, st);
     } else {
-      if (snapshot.take(run.s.agent) != AACHER_OK) throw std::runtime_error(snapshot_error(*run.s.agent, "take"));
+      if (snapshot.take(run.session.agent) != AACHER_OK)
+        throw std::runtime_error(snapshot_error(*run.session.agent, "take"));
       const double rollout0 = st.rollout_s, train0 = st.train_s;
       const auto t0 = Clock::now();
       beside([&] { collect_episodes(run, epoch, cycle + 1, label, st, run.next_eps, &snapshot); },
@@ -248,13 +251,13 @@ void run_epoch_tests(TrainRun &run, int64_t epoch, const std::string &label, Epo
   run.cycle_s = seconds_since(st.t0) / double(std::max<int64_t>(1, run.cfg.cycles));
   run.progress.set_suffix(progress_figures(run, epoch, run.cfg.cycles, run.train_episodes, st));
   st.test = run_tests(
-      *run.s.envs, *run.s.agent, run.cfg.test_episodes,
+      *run.session.envs, *run.session.agent, run.cfg.test_episodes,
       [&](int64_t j) { return seed_of(run, SeedUse::test_episode, epoch, 0, j); }, run.progress, label, st.rollout_s);
   st.env_steps += st.test.steps;
-  if (run.hw.each_epoch) {
+  if (run.hardware.each_epoch) {
     double hw_s = 0;  // not in env/steps_per_s
     st.hw_test = run_tests(
-        *run.s.hardware, *run.s.agent, run.in.hardware.test_episodes,
+        *run.session.hardware, *run.session.agent, run.inputs.hardware.test_episodes,
         [&](int64_t j) { return seed_of(run, SeedUse::test_episode, epoch, 1, j); }, run.progress,
         label + " hardware", hw_s,
         [&](const EnvFailure &e) { skip_failed_hardware_episode(run, e, label + " hardware test episode"); });
@@ -297,22 +300,22 @@ void append_agent_metrics(aacher_agent &agent, Row &row) {
 Row epoch_row(TrainRun &run, int64_t epoch, const EpochStats &st, Clock::time_point epoch_t0) {
   std::vector<double> shared = {st.test.success_rate, st.test.mean_q, st.test.reward,
                                 st.train_success / static_cast<double>(std::max<int64_t>(1, st.episodes))};
-  run.w.mean(shared);
+  run.workers.mean(shared);
   Row row = {{"epoch", double(epoch)},
              {"test/success_rate", shared[0]},
              {"test/mean_Q", shared[1]},
              {"test/reward", shared[2]},
              {"train/success_rate", shared[3]},
-             {"train/episode", double(run.train_episodes * run.w.size)}};
-  if (run.hw.each_epoch) {
+             {"train/episode", double(run.train_episodes * run.workers.size)}};
+  if (run.hardware.each_epoch) {
     row.push_back({"hardware/success_rate", st.hw_test.success_rate});
     row.push_back({"hardware/mean_Q", st.hw_test.mean_q});
     row.push_back({"hardware/reward", st.hw_test.reward});
   }
-  if (run.hw.train_episodes > 0)
+  if (run.hardware.train_episodes > 0)
     row.push_back({"hardware/train_success_rate",
                    st.hw_episodes > 0 ? st.hw_train_success / double(st.hw_episodes) : double(NAN)});
-  append_agent_metrics(*run.s.agent, row);
+  append_agent_metrics(*run.session.agent, row);
   row.push_back({"time/epoch_s", seconds_since(epoch_t0)});
   row.push_back({"time/total_s", run.total_before + seconds_since(run.t0)});
   row.push_back({"train/updates_per_s", st.train_s > 0 ? double(st.batches) / st.train_s : 0.0});
@@ -340,14 +343,14 @@ void report_epoch(TrainRun &run, const std::string &label, const Row &row) {
   }
   auto v = [&](const char *name, int decimals) { return fixed(value_of(row, name), decimals); };
   std::string hw_text;
-  if (run.hw.each_epoch)
+  if (run.hardware.each_epoch)
     hw_text = " | hardware/success_rate " + v("hardware/success_rate", 3) + " | hardware/mean_Q " +
               v("hardware/mean_Q", 3) + " | hardware/reward " + v("hardware/reward", 2);
   std::printf("%s | test/success_rate %s | test/mean_Q %s | test/reward %s | train/success_rate %s%s | "
               "episodes %lld | %.1f s\n",
               label.c_str(), v("test/success_rate", 3).c_str(), v("test/mean_Q", 3).c_str(),
               v("test/reward", 2).c_str(), v("train/success_rate", 3).c_str(), hw_text.c_str(),
-              static_cast<long long>(run.train_episodes * run.w.size), value_of(row, "time/epoch_s"));
+              static_cast<long long>(run.train_episodes * run.workers.size), value_of(row, "time/epoch_s"));
   std::fflush(stdout);
 }
 
@@ -397,7 +400,7 @@ void evaluate_hardware_at_end(TrainRun &run) {
   double hw_s = 0;
   const int64_t last = run.cfg.epochs - 1;
   const TestResult r = run_tests(
-      *run.s.hardware, *run.s.agent, run.in.hardware.test_episodes,
+      *run.session.hardware, *run.session.agent, run.inputs.hardware.test_episodes,
       [&](int64_t j) { return seed_of(run, SeedUse::test_episode, last, 1, j); }, progress, "hardware", hw_s,
       [&](const EnvFailure &e) { skip_failed_hardware_episode(run, e, "hardware test episode after the last epoch"); });
   progress.clear();
@@ -419,16 +422,16 @@ void run_epochs(TrainRun &run, Profile &prof) {
     const auto epoch_t0 = Clock::now();
     const std::string label = "epoch " + std::to_string(epoch + 1) + "/" + std::to_string(run.cfg.epochs);
     EpochStats st;
-    const double act0 = run.s.envs->act_s, env0 = run.s.envs->env_s;
+    const double act0 = run.session.envs->act_s, env0 = run.session.envs->env_s;
     st.t0 = epoch_t0;
     run_cycles(run, epoch, label, st);
     run.train_episodes += st.episodes;
     run.train_batches += st.batches;
     run_epoch_tests(run, epoch, label, st);
-    st.act_s = run.s.envs->act_s - act0;
-    st.env_s = run.s.envs->env_s - env0;
+    st.act_s = run.session.envs->act_s - act0;
+    st.env_s = run.session.envs->env_s - env0;
     const Row row = epoch_row(run, epoch, st, epoch_t0);
-    if (run.w.writes()) report_epoch(run, label, row);
+    if (run.workers.writes()) report_epoch(run, label, row);
     const auto t_save = Clock::now();
     if (checkpoint_due(run.cfg, epoch)) save_epoch(run, epoch, value_of(row, "time/total_s"));
     add_to_profile(prof, row, seconds_since(t_save), seconds_since(epoch_t0));
@@ -442,20 +445,21 @@ int train(const ExperimentInputs &in, bool resume) {
     log_info("the run is already complete (" + std::to_string(run.start_epoch) + " epochs)");
     return 0;
   }
-  run.hw = plan_hardware(run);
+  run.hardware = plan_hardware(run);
   if (run.cfg.sync_check_every > 0)
-    check_in_sync(run.w, sync_probe(run), run.train_batches, run.start_epoch > 0 ? "after the resume" : "at the start");
+    check_in_sync(run.workers, sync_probe(run), run.train_batches,
+                  run.start_epoch > 0 ? "after the resume" : "at the start");
   run.t0 = Clock::now();
   Profile prof;
   try {
     run_epochs(run, prof);
   } catch (const Interrupted &) {
     run.progress.clear();
-    if (run.w.writes()) log_info("train: stopped before its end; " + resume_hint(run, "continue it with "));
+    if (run.workers.writes()) log_info("train: stopped before its end; " + resume_hint(run, "continue it with "));
     throw;
   }
-  if (run.w.writes() && in.profile) print_profile(prof);
-  if (run.hw.at_end) evaluate_hardware_at_end(run);
+  if (run.workers.writes() && in.profile) print_profile(prof);
+  if (run.hardware.at_end) evaluate_hardware_at_end(run);
   log_info("train: done, results in '" + run.run_dir + "'");
   return 0;
 }

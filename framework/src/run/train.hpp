@@ -21,16 +21,16 @@ struct HardwarePlan {
 };
 
 struct TrainRun {
-  explicit TrainRun(const ExperimentInputs &inputs)
-      : in(inputs), cfg(read_train_config(inputs.train)), w(workers_of(inputs.host)), run_dir(inputs.run_dir) {}
+  explicit TrainRun(const ExperimentInputs &in)
+      : inputs(in), cfg(read_train_config(in.train)), workers(workers_of(in.host)), run_dir(in.run_dir) {}
 
-  const ExperimentInputs &in;
+  const ExperimentInputs &inputs;
   const TrainConfig cfg;
-  const Workers w;
+  const Workers workers;
   const std::string run_dir;
-  Session s;
+  Session session;
   ProgressCsv csv;
-  HardwarePlan hw;
+  HardwarePlan hardware;
   int64_t start_epoch = 0;     // the first epoch to run (after a resume: the checkpoint's + 1)
   int64_t train_episodes = 0;  // this worker's exploring episodes so far
   int64_t train_batches = 0;   // training batches so far
@@ -41,7 +41,7 @@ struct TrainRun {
   std::vector<Episode> next_eps;     // schedule overlapped: the next cycle's, collected beside train()
   const aacher_policy_snapshot *snapshot = nullptr;  // schedule overlapped: the agent's snapshot table
   std::vector<aacher_episode> views;
-  TerminalProgress progress{w.writes()};
+  TerminalProgress progress{workers.writes()};
   double cycle_s = -1;  // the last epoch's wall time per cycle and of its tests, for the progress line's ETA
   double tests_s = -1;  // (-1: no epoch finished yet in this process)
   bool warned_columns = false;

@@ -149,8 +149,12 @@ class Learner {
                   uint32_t n, const float *obs, const float *goal, bool explore, float *action);
   void prepare_inputs(const Batch &batch);
   void forward_all(uint32_t n);
-  Losses losses_from_forward(const Batch &batch, bool fill_douts);
-  Losses gradients(const Batch &batch, bool step);
+  // The losses of the last forward_all() (keeps each sample's y and Q).
+  Losses losses_from_forward(const Batch &batch);
+  void loss_output_gradients(uint32_t n);
+  // Whether each member's Adam step runs in the task that finishes its gradient, or later (after an all-reduce).
+  enum class AdamStep { kInEachTask, kLater };
+  Losses gradients(const Batch &batch, AdamStep adam);
   void allreduce(AlignedFloats &v) const;
 
   std::string agent_id_;
