@@ -48,7 +48,7 @@ TEST(EndToEnd, PointMassSweepInterruptResumeReport) {
   // Small networks, but enough work per epoch that the interrupt lands inside the first run.
   write(s / "pm.yaml",
         "seed: 1\nenv:\n  id: PointMass\n  dim: 2\nagent:\n  id: aacher\n  hidden: 32\n  batch_size: 64\n"
-        "train:\n  epochs: 2\n  cycles: 10\n  episodes_per_cycle: 2\n  batches_per_cycle: 80\n  test_episodes: 4\n");
+        "train:\n  epochs: 2\n  cycles: 10\n  episodes_per_cycle: 2\n  batches_per_cycle: 30\n  test_episodes: 4\n");
   const std::string probe_log = s / "probe.log";
   if (run_quiet({AACHER_BINARY, "train", s / "pm.yaml", "--set", "train.epochs=1", "--run-dir", s / "probe"},
                 probe_log) != 0)

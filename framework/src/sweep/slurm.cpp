@@ -169,6 +169,7 @@ void check_plan(const SweepPlan &plan, const std::string &binary, const std::vec
   check_script_value("the sweep file", plan.file);
   check_script_value("the sweep's name", plan.name);
   check_script_value("out_dir", plan.out_dir);
+  if (plan.out_dir.empty()) throw ConfigError("--slurm: out_dir is empty: the batch script's log folder is under it");
   check_script_value("the aacher binary", binary);
   for (size_t k : indices) {
     const SweepRun &r = plan.runs[k];
