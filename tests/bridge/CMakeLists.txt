@@ -18,11 +18,20 @@ if(TARGET aubo_bridge AND TARGET aubo_emulator)
   gtest_discover_tests(test_bridge TEST_PREFIX "bridge." DISCOVERY_TIMEOUT 30 PROPERTIES TIMEOUT 120)
 
   if(TARGET aacher)
+    # The sanitizer tree runs everything several times slower; its limits are wider.
+    if(AACHER_SANITIZE)
+      set(_bridge_check_timeout 900)
+      set(_bridge_hardware_timeout 240)
+    else()
+      set(_bridge_check_timeout 300)
+      set(_bridge_hardware_timeout 90)
+    endif()
     add_test(NAME bridge.check_plugin
              COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_plugin.sh $<TARGET_FILE:aubo_emulator>
-                     $<TARGET_FILE:aacher> $<TARGET_FILE:aubo_bridge>)
-    # 34 s in Release; under ASan on a loaded 2-core machine its create_destroy_x50 checks alone took 112 s
-    set_tests_properties(bridge.check_plugin PROPERTIES TIMEOUT 300)
+                     $<TARGET_FILE:aacher> $<TARGET_FILE:aubo_bridge> $<IF:$<BOOL:${AACHER_SANITIZE}>,400,120>)
+    # 32 s in Release; under ASan a create (the URDF's meshes, the capsule fit) takes about 0.85 s, so
+    # create_destroy_x50 alone took 42 s, and over twice that on a loaded machine
+    set_tests_properties(bridge.check_plugin PROPERTIES TIMEOUT ${_bridge_check_timeout})
     # needs the aacher agent plugin; the host finds it in <build>/plugins like the bridge
     add_test(NAME bridge.train_and_eval_on_emulator
              COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/eval_on_bridge.sh $<TARGET_FILE:aubo_emulator>
@@ -40,7 +49,7 @@ if(TARGET aubo_bridge AND TARGET aubo_emulator)
         add_test(NAME bridge.hardware_${mode}
                  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/hardware_modes.sh ${mode} $<TARGET_FILE:aubo_emulator>
                          $<TARGET_FILE:aacher> ${PROJECT_SOURCE_DIR}/configs)
-        set_tests_properties(bridge.hardware_${mode} PROPERTIES TIMEOUT 90)
+        set_tests_properties(bridge.hardware_${mode} PROPERTIES TIMEOUT ${_bridge_hardware_timeout})
       endforeach()
       # mostly Simbody training: 187 s alone on this shared, loaded machine; over 240 s in a full ctest -j2
       set_tests_properties(bridge.hardware_transfer PROPERTIES TIMEOUT 600 LABELS slow)

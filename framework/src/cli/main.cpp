@@ -27,6 +27,7 @@ struct Cli {
   bool json = false;
   std::string check_file, check_id;
   std::vector<std::string> check_sets;
+  unsigned check_timeout_s = 120;
   RunOptions run;
   SweepOptions sweep_options;
   ReportOptions report_options;
@@ -66,6 +67,11 @@ void add_plugin_commands(CLI::App &app, Cli &c) {
       ->type_name("KEY=VALUE")
       ->allow_extra_args(false)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  c.check
+      ->add_option("--timeout", c.check_timeout_s, "seconds one descriptor's checks may take before they count as a hang")
+      ->type_name("S")
+      ->check(CLI::Range(1u, 86400u))
+      ->default_str("120");
 }
 
 void add_run_commands(CLI::App &app, Cli &c) {
@@ -211,7 +217,7 @@ void add_render_command(CLI::App &app, Cli &c) {
 int run_host_command(Cli &c) {
   try {
     if (*c.plugins) return cmd_plugins(c.json);
-    if (*c.check) return cmd_check_plugin(c.check_file, c.check_id, c.check_sets);
+    if (*c.check) return cmd_check_plugin(c.check_file, c.check_id, c.check_sets, c.check_timeout_s);
     if (*c.sweep) {
       SweepOptions &so = c.sweep_options;
       if (so.slurm.enabled && c.sweep->count("--jobs")) so.slurm.max_running = so.jobs;

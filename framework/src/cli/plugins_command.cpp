@@ -116,10 +116,12 @@ int cmd_plugins(bool json) {
   return 0;
 }
 
-int cmd_check_plugin(const std::string &file, const std::string &id, const std::vector<std::string> &sets) {
+int cmd_check_plugin(const std::string &file, const std::string &id, const std::vector<std::string> &sets,
+                     unsigned timeout_s) {
   if (!fs::exists(file)) throw ConfigError("check-plugin: no such file '" + file + "'");
   CheckOptions o;
   o.only_id = id;
+  o.timeout_s = timeout_s;
   if (!sets.empty()) o.settings = check_settings(sets);
   std::vector<CheckResult> results;
   if (fs::is_directory(file)) {

@@ -22,11 +22,9 @@ namespace {
 using checks::fail;
 using checks::Report;
 
-constexpr unsigned kTimeoutSeconds = 120;   // per descriptor: a hang becomes a FAIL
-
 // Runs one descriptor's checks in a child process, so that a crash or a hang inside the plugin becomes a FAIL
 // line instead of ending the checker. The child sends its lines through a pipe; the parent records them.
-void run_isolated(Report &rep, const std::string &id, const std::function<void(Report &)> &checks) {
+void run_isolated(Report &rep, const std::string &id, unsigned timeout_s, const std::function<void(Report &)> &checks) {
   int fds[2];
   std::fflush(nullptr);
   if (pipe(fds) != 0) return checks(rep);
@@ -38,7 +36,7 @@ void run_isolated(Report &rep, const std::string &id, const std::function<void(R
   }
   if (pid == 0) {
     close(fds[0]);
-    alarm(kTimeoutSeconds);
+    alarm(timeout_s);
     const rlimit no_core{0, 0};  // a crashing plugin should not leave core files behind
     setrlimit(RLIMIT_CORE, &no_core);
     Report child([fd = fds[1]](const std::string &line) {
@@ -80,7 +78,7 @@ void run_isolated(Report &rep, const std::string &id, const std::function<void(R
   }
   if (WIFSIGNALED(status) && WTERMSIG(status) == SIGALRM)
     rep.add(id + "/finished", CheckResult::Fail,
-            "the checks did not finish within " + std::to_string(kTimeoutSeconds) + " s (last finished: '" + last +
+            "the checks did not finish within " + std::to_string(timeout_s) + " s (last finished: '" + last +
                 "'): a call into the plugin hangs");
   else if (WIFSIGNALED(status))
     rep.add(id + "/no_crash", CheckResult::Fail,
@@ -166,10 +164,11 @@ std::vector<CheckResult> check_plugin(const std::string &file, const CheckOption
   for (size_t k = 0; k < chosen.size(); ++k) {
     const aacher_descriptor *d = chosen[k];
     if (std::strcmp(d->kind, AACHER_KIND_ENV) == 0) {
-      run_isolated(rep, d->id, [&](Report &r) { checks::check_env(r, ph, lib, d, settings[k]); });
+      run_isolated(rep, d->id, o.timeout_s, [&](Report &r) { checks::check_env(r, ph, lib, d, settings[k]); });
     } else {
       const ScratchDir scratch;  // made and removed here, so a crash in the child leaves nothing behind
-      run_isolated(rep, d->id, [&](Report &r) { checks::check_agent(r, ph, lib, d, settings[k], scratch.path); });
+      run_isolated(rep, d->id, o.timeout_s,
+                   [&](Report &r) { checks::check_agent(r, ph, lib, d, settings[k], scratch.path); });
     }
   }
   return rep.results_;

@@ -26,6 +26,7 @@ struct CheckOptions {
   std::string only_id;   // check only this descriptor ("" = all)
   SettingsFor settings;  // empty: every descriptor's defaults
   bool scanned = false;  // the file was found in a folder: a library that is not a plugin is a SKIP, saying why
+  unsigned timeout_s = 120;  // per descriptor: checks still running then are a hang, a FAIL
 };
 
 // Loads `file` alone (no discovery) and checks every descriptor in it, or only `o.only_id`. Each descriptor's
