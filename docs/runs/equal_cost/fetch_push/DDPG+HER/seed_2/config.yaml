@@ -1,10 +1,10 @@
 seed: 2
-run_dir: /work/exp/equal_cost/fetch_push/DDPG+HER/seed_2
+run_dir: runs/sweeps/equal_cost/fetch_push/DDPG+HER/seed_2
 env:
   id: FetchPush
   reward_type: sparse
   distance_threshold: 0.05
-  urdf: /work/frozen/robots/fetch/fetch.urdf
+  urdf: robots/fetch/fetch.urdf
   grip_command: relative
   box_friction: 0.5
   floor: true
