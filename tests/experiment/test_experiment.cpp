@@ -1236,6 +1236,23 @@ TEST(Cli, SigtermMidEpochStopsTheEnvsAndLeavesAResumableRun) {
 #endif
 }
 
+#ifdef EXP_AACHER_BIN
+// Runs `aacher args` (its log to `log`) until run_dir has a progress row, lets it reach its blocked step, sends
+// SIGTERM: the run exits 143 within 5 s and both env instances were destroyed (each adds a line to `destroyed`).
+void sigterm_ends_a_blocked_step(const std::vector<std::string> &args, const std::string &run_dir,
+                                 const std::string &log, const std::string &destroyed) {
+  const pid_t pid = spawn_aacher(args, log);
+  ASSERT_GT(pid, 0);
+  wait_for_rows(run_dir, 1);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const auto t0 = std::chrono::steady_clock::now();
+  kill(pid, SIGTERM);
+  ASSERT_EQ(wait_ending(pid, 20), "exit 143") << aacher::read_file(log);
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 5.0);
+  EXPECT_EQ(lines_of(destroyed), 2u);
+}
+#endif
+
 // A step that blocks (a robot that does not answer) ends when SIGTERM comes: the host interrupts the env through
 // its aacher.interrupt/1 extension. A second signal exits at once, even while an env's destroy still takes its
 // time.
@@ -1250,22 +1267,13 @@ TEST(Cli, SigtermEndsABlockedStepAndASecondSignalExitsAtOnce) {
   auto log_text = [&] { return aacher::read_file(log); };
   // Instance 0 steps 60 times an epoch (4 cycles and one test episode of 12 steps): its step 70, in epoch 2, blocks
   // for up to 60 s unless interrupted.
-  const std::string blocked = (fs::path(dir) / "blocked").string();
-  pid_t pid = spawn_aacher(
-      {"train", config, "--run-dir", blocked, "--set", "env.block_step=70", "--set", "env.destroy_log=" + destroyed},
-      log);
-  ASSERT_GT(pid, 0);
-  wait_for_rows(blocked, 1);
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  const auto t0 = std::chrono::steady_clock::now();
-  kill(pid, SIGTERM);
-  ASSERT_EQ(wait_ending(pid, 20), "exit 143") << log_text();
-  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 5.0);
-  EXPECT_EQ(lines_of(destroyed), 2u);
+  sigterm_ends_a_blocked_step({"train", config, "--run-dir", (fs::path(dir) / "blocked").string(), "--set",
+                               "env.block_step=70", "--set", "env.destroy_log=" + destroyed},
+                              (fs::path(dir) / "blocked").string(), log, destroyed);
 
   // The first SIGTERM during the run, the second while the envs' destroy sleeps (a slow hardware stop).
   fs::remove(destroyed);
-  pid = spawn_aacher({"train", config, "--run-dir", (fs::path(dir) / "twice").string(), "--set",
+  const pid_t pid = spawn_aacher({"train", config, "--run-dir", (fs::path(dir) / "twice").string(), "--set",
                       "env.destroy_delay_ms=30000", "--set", "env.destroy_log=" + destroyed},
                      log);
   ASSERT_GT(pid, 0);
@@ -1292,18 +1300,10 @@ TEST(Cli, SigtermEndsABlockedStepOfTheOverlappedSchedule) {
   const std::string destroyed = (fs::path(dir) / "destroyed").string();
   const std::string log = (fs::path(dir) / "aacher.log").string();
   const std::string run = (fs::path(dir) / "overlapped").string();
-  const pid_t pid = spawn_aacher({"train", config, "--run-dir", run, "--set", "train.schedule=overlapped", "--set",
-                                  "agent.snapshot=true", "--set", "env.block_step=75", "--set",
-                                  "env.destroy_log=" + destroyed},
-                                 log);
-  ASSERT_GT(pid, 0);
-  wait_for_rows(run, 1);
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  const auto t0 = std::chrono::steady_clock::now();
-  kill(pid, SIGTERM);
-  ASSERT_EQ(wait_ending(pid, 20), "exit 143") << aacher::read_file(log);
-  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 5.0);
-  EXPECT_EQ(lines_of(destroyed), 2u);
+  sigterm_ends_a_blocked_step({"train", config, "--run-dir", run, "--set", "train.schedule=overlapped", "--set",
+                               "agent.snapshot=true", "--set", "env.block_step=75", "--set",
+                               "env.destroy_log=" + destroyed},
+                              run, log, destroyed);
   EXPECT_EQ(progress_of(run).rows.size(), 1u);
   EXPECT_NE(aacher::read_file(log).find("train: stopped by SIGTERM (exit status 143)"), std::string::npos)
       << aacher::read_file(log);
