@@ -74,9 +74,10 @@ YAML::Node read_config(const fs::path &dir) {
   }
 }
 
-std::string env_id_of(const YAML::Node &cfg) {
+// The config's section.key as written ("" when it has none or it is not a scalar).
+std::string config_scalar(const YAML::Node &cfg, const char *section, const char *key) {
   try {
-    const YAML::Node n = cfg["env"]["id"];
+    const YAML::Node n = cfg[section][key];
     if (n.IsDefined() && n.IsScalar()) return n.Scalar();
   } catch (const YAML::Exception &) {
   }
@@ -199,7 +200,7 @@ Table collect(const std::string &dir, const std::string &reference) {
     r.dir = csv_path.parent_path().string();
     r.label = run_label(csv_path.parent_path(), dir);
     r.config = read_config(csv_path.parent_path());
-    const std::string env_id = env_id_of(r.config);
+    const std::string env_id = config_scalar(r.config, "env", "id");
     const std::string column = table.reference && !env_id.empty() ? table.reference->column_of(env_id) : "";
     r.env = env_id.empty() ? "unknown" : column.empty() ? env_id : column;
     r.setting = setting_of(csv_path.parent_path(), sweeps);
@@ -294,16 +295,6 @@ double episodes_per_epoch(const Run &r) {
   return per;
 }
 
-// The config's train.test_episodes as written ("" when it has none).
-std::string test_episodes_of(const YAML::Node &cfg) {
-  try {
-    const YAML::Node n = cfg["train"]["test_episodes"];
-    if (n.IsDefined() && n.IsScalar()) return n.Scalar();
-  } catch (const YAML::Exception &) {
-  }
-  return "";
-}
-
 }  // namespace
 
 std::map<std::string, double> set_time_axis(Table &t, bool sim) {
@@ -327,13 +318,14 @@ std::map<std::string, double> set_time_axis(Table &t, bool sim) {
       throw ConfigError("--time sim: " + r.dir + "/progress.csv: its epochs do not all run the same number of "
                         "training episodes (train/episode), so its sim time per epoch does not measure its machine");
     const auto [other, fresh] = first.try_emplace(r.env, &r);
-    if (!fresh && (episodes_per_epoch(*other->second) != per ||
-                   test_episodes_of(other->second->config) != test_episodes_of(r.config)))
+    if (fresh) continue;
+    const std::string tests = config_scalar(r.config, "train", "test_episodes");
+    const std::string other_tests = config_scalar(other->second->config, "train", "test_episodes");
+    if (episodes_per_epoch(*other->second) != per || other_tests != tests)
       throw ConfigError("--time sim: " + other->second->dir + " and " + r.dir + " (both " + r.env +
                         ") run different episodes per epoch (" + format_value(episodes_per_epoch(*other->second)) +
-                        " and " + format_value(per) + " training, train.test_episodes '" +
-                        test_episodes_of(other->second->config) + "' and '" + test_episodes_of(r.config) +
-                        "'): their sim times do not compare");
+                        " and " + format_value(per) + " training, train.test_episodes '" + other_tests + "' and '" +
+                        tests + "'): their sim times do not compare");
   }
   for (Run &r : t.runs) {
     double sum = 0;
