@@ -6,5 +6,5 @@ find_package(nlohmann_json 3 REQUIRED)
 add_library(aubo_arcs INTERFACE)
 target_include_directories(aubo_arcs INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 
-aacher_add_plugin(aubo_bridge bridge.cpp checks.cpp claims.cpp controller.cpp rpc.cpp settings.cpp)
+aacher_add_plugin(aubo_bridge bridge.cpp checks.cpp claims.cpp controller.cpp rpc.cpp settings.cpp watchdogs.cpp)
 target_link_libraries(aubo_bridge PRIVATE aubo_reach aubo_capsules nlohmann_json::nlohmann_json)

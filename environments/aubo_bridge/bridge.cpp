@@ -15,6 +15,7 @@
 #include "controller.hpp"
 #include "rpc.hpp"
 #include "settings.hpp"
+#include "watchdogs.hpp"
 
 namespace {
 
@@ -36,18 +37,12 @@ using Clock = std::chrono::steady_clock;
 namespace arcs = aacher::aubo::arcs;
 namespace P = aacher::sdk;
 
-// The named variable the controller's watchdog watches (RegisterControl), and its actions.
-const char *const kWatchdogKey = "aacher_bridge_alive";
-constexpr int kWatchdogNone = 0, kWatchdogStop = 2;
-
-double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
-
 class BridgeReach : public P::GoalEnv {
  public:
   BridgeReach(const P::Settings &s, bool fixed_goal)
       : fixed_goal_(fixed_goal), model_(aacher::bridge::load_model(s)),
         c_(aacher::bridge::read_config(s, fixed_goal, model_)), spaces_(c_.max_u, c_.max_steps),
-        checks_(c_, model_), goal_(c_.goal) {
+        checks_(c_, model_), goal_(c_.goal), watch_(c_, ctl_, stream_, interrupt_) {
     ctl_.set_interrupt(&interrupt_);
     stream_.set_interrupt(&interrupt_);
   }
@@ -86,14 +81,14 @@ class BridgeReach : public P::GoalEnv {
       checks_.check_acceleration_limits(controller_acceleration_);
       arm_ = ctl_.joints();
       const Joints start = pick_goal_and_start();
-      if (!c_.dry_run) arm_watchdog();
+      watch_.arm();
       if (!c_.dry_run && c_.start != "current") move_to(start);
       if (!c_.dry_run) {
         may_move_ = true;
         ctl_.set_servo_mode(true);
       }
       arm_ = ctl_.joints();
-      feed_watchdog();
+      watch_.feed();
     } catch (const RpcError &e) {
       abort_reset(true);
       throw P::Error(AACHER_IO_ERROR, std::string("reset: ") + e.what());
@@ -155,7 +150,7 @@ class BridgeReach : public P::GoalEnv {
   }
 
  private:
-  // ---- Reset: the claims on the arm, the link, the controller's watchdog, the goal and the start, the move.
+  // ---- Reset: the claims on the arm, the link, the goal and the start, the move.
 
   // This process's claim on the arm (ProcessClaims, until the instance is destroyed), then this instance's
   // episode among the instances of this process (ArmClaims, until the episode ends).
@@ -202,40 +197,8 @@ class BridgeReach : public P::GoalEnv {
       ctl_.connect(c_.host, c_.port, c_.connect_timeout, c_.request_timeout);
       why = not_ready();
     }
-    connect_stream();
+    watch_.connect_stream();
     return why;
-  }
-
-  void connect_stream() {
-    if (c_.state_port < 0 || stream_.connected()) return;
-    stream_.connect(c_.host, c_.state_port, c_.connect_timeout);
-    stream_.pump(std::max(c_.connect_timeout, c_.watchdog_s));
-    if (stream_.age_s() > c_.watchdog_s) {
-      stream_.close();
-      throw RpcError("state stream " + c_.host + ":" + std::to_string(c_.state_port) + ": no sample within " +
-                     fmt(std::max(c_.connect_timeout, c_.watchdog_s)) + " s");
-    }
-  }
-
-  // The controller's watchdog (controller_watchdog_s > 0): armed (action STOP) before anything moves, written once
-  // a step; a host that stops stepping, however it stops, has its arm stopped by the controller.
-  void arm_watchdog() {
-    if (c_.controller_watchdog_s <= 0) return;
-    try {
-      ctl_.set_watchdog(kWatchdogKey, c_.controller_watchdog_s, kWatchdogStop);
-    } catch (const RemoteError &e) {
-      throw RemoteError(std::string(e.what()) + " (setting 'controller_watchdog_s': 0 turns the watchdog off)");
-    }
-    feed_watchdog();
-  }
-
-  // last_feed_ is taken before the request: the controller's timeout starts when the write arrives, not earlier,
-  // so a step that finds controller_watchdog_s passed since then is sure the watchdog has fired.
-  void feed_watchdog() {
-    if (c_.dry_run || c_.controller_watchdog_s <= 0) return;
-    const auto sent = Clock::now();
-    ctl_.feed_watchdog(kWatchdogKey, ++feeds_);
-    last_feed_ = sent;
   }
 
   // The controller's modes, as checks.hpp's not_ready() reads them.
@@ -274,7 +237,7 @@ class BridgeReach : public P::GoalEnv {
     const auto deadline = Clock::now() + std::chrono::duration<double>(c_.move_timeout);
     for (;;) {
       arm_ = ctl_.joints();
-      feed_watchdog();
+      watch_.feed();
       double err = 0;
       for (int k = 0; k < kArmJoints; ++k) err = std::max(err, std::fabs(arm_[k] - goal[k]));
       if (err < 0.01) return;
@@ -285,14 +248,10 @@ class BridgeReach : public P::GoalEnv {
 
   // ---- One control period: the set-point, its checks, servoJoint, the pacing and the state stream.
 
-  // One control period: the watchdog's time, new set-point, checks, servoJoint, the watchdog written, pacing, new
-  // state. The controller requests share the period as their time budget. Throws Fault/RpcError.
+  // One control period: the watchdogs, new set-point, checks, servoJoint, the controller's watchdog fed, pacing,
+  // new state. The controller requests share the period as their time budget. Throws Fault/RpcError.
   void move_one_step(const float *action) {
-    if (c_.controller_watchdog_s > 0 && !c_.dry_run) {
-      if (const double idle = seconds_since(last_feed_); idle >= c_.controller_watchdog_s)
-        throw Fault{"the host did not step for " + fmt(idle) + " s (controller_watchdog_s " +
-                    fmt(c_.controller_watchdog_s) + "): the controller's watchdog has stopped the arm"};
-    }
+    watch_.check_host_idle();
     const ArmJoints next = checks_.next_target(action, target_, previous_target_, arm_);
     checks_.check_motion(next, target_, previous_target_, controller_acceleration_);
     if (const std::string c = checks_.collision(next); !c.empty())
@@ -300,10 +259,10 @@ class BridgeReach : public P::GoalEnv {
     ctl_.set_budget(c_.step_budget, c_.step_budget == c_.period ? "control_period " + fmt(c_.period) + " s"
                                                                  : "step_budget_s " + fmt(c_.step_budget));
     if (const std::string why = not_ready(); !why.empty()) throw Fault{"not ready for motion: " + why};
-    check_stream();
+    watch_.check_stream();
     if (!c_.dry_run) {
       servo(next);
-      feed_watchdog();
+      watch_.feed();
     }
     previous_target_ = target_;
     target_ = next;
@@ -313,39 +272,8 @@ class BridgeReach : public P::GoalEnv {
 
   void wait_out_period() {
     const auto due = last_send_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(c_.period));
-    if (stream_.connected()) {
-      // Wait for the period's end reading the stream (samples are timed as they come), and stop as soon as it has
-      // been silent for watchdog_s, not only at the next step.
-      for (double left; (left = std::chrono::duration<double>(due - Clock::now()).count()) > 0;) {
-        pump_stream(std::min(left, std::max(0.0, c_.watchdog_s - stream_.age_s()) + 1e-3));
-        if (const double age = stream_.age_s(); age > c_.watchdog_s) throw stale(age);
-      }
-    } else {
-      interrupt_.sleep_until(due);
-    }
+    watch_.wait_until(due);
     last_send_ = std::max(due, Clock::now());
-  }
-
-  void pump_stream(double wait_s) {
-    try {
-      stream_.pump(wait_s);
-    } catch (const Interrupted &) {
-      throw;
-    } catch (const RpcError &e) {
-      throw Fault{std::string("state stream fault: ") + e.what()};
-    }
-  }
-
-  // The watchdog: no motion unless the state stream delivered a sample within watchdog_s.
-  void check_stream() {
-    if (c_.state_port < 0) return;
-    if (!stream_.connected()) throw Fault{"state stream: not connected"};
-    pump_stream(0);
-    if (const double age = stream_.age_s(); age > c_.watchdog_s) throw stale(age);
-  }
-
-  Fault stale(double age) const {
-    return Fault{"state stream stale: no sample for " + fmt(age) + " s (watchdog_s " + fmt(c_.watchdog_s) + ")"};
   }
 
   // servoJoint with its return codes: queue full / busy are retried once inside the deadline, others end it.
@@ -403,7 +331,7 @@ class BridgeReach : public P::GoalEnv {
     if (c_.dry_run || !may_move_) return;
     try {
       ctl_.set_servo_mode(false);
-      if (c_.controller_watchdog_s > 0) ctl_.set_watchdog(kWatchdogKey, c_.controller_watchdog_s, kWatchdogNone);
+      watch_.disarm();
       may_move_ = false;
     } catch (const RpcError &e) {
       P::log(AACHER_LOG_WARN, "aubo_bridge",
@@ -440,8 +368,8 @@ class BridgeReach : public P::GoalEnv {
   aacher::bridge::Interrupt interrupt_;  // before the links that poll it
   aacher::bridge::Controller ctl_;
   StateStream stream_;
-  Clock::time_point last_send_, last_feed_;  // last_feed_: the watchdog's variable last written
-  int64_t feeds_ = 0;
+  aacher::bridge::Watchdogs watch_;
+  Clock::time_point last_send_;
   uint32_t steps_ = 0;
   bool done_ = true;
   std::string info_, info_json_;
