@@ -7,7 +7,7 @@ pkgs=(
   libyaml-cpp-dev nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libopenmpi-dev openmpi-bin gnuplot-nox
-  slurm-wlm munge  # the Slurm sweep test starts its own single-node cluster (tests/slurm)
+  slurm-wlm munge  # the Slurm sweep test starts its own single-node cluster (tests/framework/sweep/slurm)
   python3-dev python3-numpy pybind11-dev
   ffmpeg  # aacher render: encodes the frames as GIF or MP4
   clang-14 libclang-rt-14-dev  # the libFuzzer targets of tests/fuzz

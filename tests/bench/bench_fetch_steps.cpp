@@ -7,7 +7,7 @@
 #include <cstdlib>
 #include <random>
 
-#include "../fetch/fetch_plugin.hpp"
+#include "../environments/bullet_fetch/fetch_plugin.hpp"
 
 namespace {
 

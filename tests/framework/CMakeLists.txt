@@ -1,27 +1,30 @@
-# Tests of the host (framework/): loading and refusal, config resolution and errors, the CLI.
-# The test plugins go to their own folder, never to <build>/plugins, so normal `aacher plugins` does not see them.
+# Tests of the host (framework/src/): loading and refusal (plugins/), config resolution and errors (config/), the
+# CLI (cli/). One run (run/), sweeps (sweep/) and the Python module (python/) have their own folders.
+# The fixture plugins (tests/fixtures/plugins) go to their own folder, never to <build>/plugins, so normal `aacher plugins` does not see them.
 set(FW_TEST_PLUGIN_DIR ${CMAKE_CURRENT_BINARY_DIR}/test_plugins)
+set(_fixtures ${PROJECT_SOURCE_DIR}/tests/fixtures/plugins)
 
-aacher_add_plugin(test_good plugins/good_plugin.cpp)
-aacher_add_plugin(test_good_copy plugins/good_plugin.cpp)  # same ids again: the first found wins
-aacher_add_plugin(test_broken plugins/broken_plugin.cpp)
-aacher_add_plugin(test_wrong_abi plugins/c_entries.c)
+aacher_add_plugin(test_good ${_fixtures}/good_plugin.cpp)
+aacher_add_plugin(test_good_copy ${_fixtures}/good_plugin.cpp)  # same ids again: the first found wins
+aacher_add_plugin(test_broken ${_fixtures}/broken_plugin.cpp)
+aacher_add_plugin(test_wrong_abi ${_fixtures}/c_entries.c)
 target_compile_definitions(test_wrong_abi PRIVATE TEST_VARIANT=1)
-aacher_add_plugin(test_init_fails plugins/c_entries.c)
+aacher_add_plugin(test_init_fails ${_fixtures}/c_entries.c)
 target_compile_definitions(test_init_fails PRIVATE TEST_VARIANT=2)
-aacher_add_plugin(test_bad_default plugins/c_entries.c)
+aacher_add_plugin(test_bad_default ${_fixtures}/c_entries.c)
 target_compile_definitions(test_bad_default PRIVATE TEST_VARIANT=3)
-aacher_add_plugin(test_other_interface plugins/c_entries.c)
+aacher_add_plugin(test_other_interface ${_fixtures}/c_entries.c)
 target_compile_definitions(test_other_interface PRIVATE TEST_VARIANT=4)
-aacher_add_plugin(test_counted plugins/counted_plugin.c)
-add_library(test_no_entry MODULE plugins/no_entry.c)  # a plain library: no entry symbol
+aacher_add_plugin(test_counted ${_fixtures}/counted_plugin.c)
+add_library(test_no_entry MODULE ${_fixtures}/no_entry.c)  # a plain library: no entry symbol
 set_target_properties(test_no_entry PROPERTIES PREFIX "")
 
 set(FW_TEST_PLUGINS test_good test_good_copy test_broken test_wrong_abi test_init_fails test_bad_default
     test_other_interface test_counted test_no_entry)
 set_target_properties(${FW_TEST_PLUGINS} PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${FW_TEST_PLUGIN_DIR})
 
-add_executable(test_framework test_plugin_host.cpp test_config.cpp test_cli.cpp)
+add_executable(test_framework plugins/test_plugin_host.cpp config/test_config.cpp cli/test_cli.cpp)
+target_include_directories(test_framework PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)  # run_command.hpp
 target_link_libraries(test_framework PRIVATE aacher_host GTest::gtest_main)
 add_dependencies(test_framework aacher agent_ddpg_her agent_aacher ${FW_TEST_PLUGINS})
 target_compile_definitions(test_framework PRIVATE

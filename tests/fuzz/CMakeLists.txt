@@ -32,7 +32,7 @@ target_include_directories(fuzz_rpc PRIVATE ${PROJECT_SOURCE_DIR}/environments/a
 target_link_libraries(fuzz_rpc PRIVATE aubo_capsules nlohmann_json::nlohmann_json)
 target_link_libraries(fuzz_checkpoint PRIVATE aacher_learning)
 target_link_libraries(fuzz_slurm PRIVATE aacher_host)
-target_include_directories(fuzz_slurm PRIVATE ${PROJECT_SOURCE_DIR}/tests/sweep)  # slurm_script_check.hpp
+target_include_directories(fuzz_slurm PRIVATE ${PROJECT_SOURCE_DIR}/tests/framework/sweep)  # slurm_script_check.hpp
 foreach(t ${_fuzz_targets})
   add_test(NAME fuzz.${t} COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/run_fuzz.sh $<TARGET_FILE:fuzz_${t}>
                                      ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${t} ${CMAKE_CURRENT_BINARY_DIR}/work/${t}

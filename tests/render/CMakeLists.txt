@@ -4,7 +4,7 @@ if(NOT TARGET bullet_fetch OR NOT TARGET simbody_aubo)
 endif()
 add_executable(test_render test_render.cpp)
 target_include_directories(test_render PRIVATE ${PROJECT_SOURCE_DIR}/tests/agents   # plugin_loader.hpp
-                                               ${PROJECT_SOURCE_DIR}/tests/framework)  # run_command.hpp
+                                               ${PROJECT_SOURCE_DIR}/tests/support)  # run_command.hpp
 target_link_libraries(test_render PRIVATE aacher::robots aacher_sdk GTest::gmock GTest::gtest_main ${CMAKE_DL_LIBS})
 target_compile_definitions(test_render PRIVATE
   RENDER_FETCH_PLUGIN="$<TARGET_FILE:bullet_fetch>"

@@ -10,11 +10,10 @@ target_link_libraries(sdk_where_library PRIVATE aacher_sdk)
 set_target_properties(sdk_where_library PROPERTIES CXX_VISIBILITY_PRESET hidden
                       LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/where)
 
-add_executable(test_sdk test_cpp_helper.cpp test_helpers.cpp test_pointmass.cpp test_library_file.cpp)
+add_executable(test_sdk test_cpp_helper.cpp test_helpers.cpp test_library_file.cpp)
 target_link_libraries(test_sdk PRIVATE aacher_sdk GTest::gtest_main ${CMAKE_DL_LIBS})
-target_compile_definitions(test_sdk PRIVATE AACHER_POINTMASS_SO="${AACHER_PLUGIN_DIR}/pointmass.so"
-                                            SDK_WHERE_LIBRARY="$<TARGET_FILE:sdk_where_library>")
-add_dependencies(test_sdk plugin_pointmass sdk_where_library)
+target_compile_definitions(test_sdk PRIVATE SDK_WHERE_LIBRARY="$<TARGET_FILE:sdk_where_library>")
+add_dependencies(test_sdk sdk_where_library)
 gtest_discover_tests(test_sdk TEST_PREFIX "sdk." DISCOVERY_TIMEOUT 60)
 
 # A third party's workflow: install the SDK, build plugins/pointmass out of tree against it, drop it in via

@@ -25,9 +25,10 @@ def env_ids():
 
 
 def standin_assets(folder):
-    """Gymnasium-Robotics' file names, each holding the tests' stand-in model (tests/mujoco)."""
+    """Gymnasium-Robotics' file names, each holding the tests' stand-in model (tests/plugins/mujoco_fetch)."""
     for name in ("reach.xml", "push.xml", "slide.xml", "pick_and_place.xml"):
-        shutil.copy(os.path.join(HERE, "..", "mujoco", "fetch_standin.xml"), os.path.join(folder, name))
+        standin = os.path.join(HERE, "..", "..", "plugins", "mujoco_fetch", "fetch_standin.xml")
+        shutil.copy(standin, os.path.join(folder, name))
     return folder
 
 

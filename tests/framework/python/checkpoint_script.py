@@ -10,7 +10,7 @@ import aacher
 
 def run(script, *args):
     """Runs analysis/<script> with the given arguments; returns the finished process."""
-    path = os.path.join(os.path.dirname(__file__), "..", "..", "analysis", script)
+    path = os.path.join(os.path.dirname(__file__), "..", "..", "..", "analysis", script)
     return subprocess.run([sys.executable, path, *args], capture_output=True, text=True)
 
 
