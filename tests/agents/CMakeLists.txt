@@ -15,7 +15,7 @@ gtest_discover_tests(test_agents_kernels TEST_PREFIX "agents." DISCOVERY_TIMEOUT
 foreach(t plugin learning)
   add_executable(test_agents_${t} test_${t}.cpp)
   target_include_directories(test_agents_${t} PRIVATE ${PROJECT_SOURCE_DIR}/agents/core/include)
-  target_link_libraries(test_agents_${t} PRIVATE aacher_sdk GTest::gtest_main ${CMAKE_DL_LIBS})
+  target_link_libraries(test_agents_${t} PRIVATE aacher_test_support GTest::gtest_main)
   target_compile_definitions(test_agents_${t} PRIVATE
     AGENT_DDPG_HER_PATH="$<TARGET_FILE:agent_ddpg_her>" AGENT_AACHER_PATH="$<TARGET_FILE:agent_aacher>")
   add_dependencies(test_agents_${t} agent_ddpg_her agent_aacher)

@@ -7,22 +7,13 @@
 #include <string>
 #include <vector>
 
-#include "plugin_loader.hpp"
+#include "plugin_support.hpp"
 #include "point_task.hpp"
 
 namespace {
 
 constexpr uint32_t kT = 20;       // steps per episode
 constexpr float kStep = 0.1f;     // metres per unit action
-
-aacher_host make_host() {
-  aacher_host h{};
-  h.abi = {AACHER_ABI_MAJOR, AACHER_ABI_MINOR, AACHER_ABI_PATCH};
-  h.name = "agents learning test";
-  h.log = [](const aacher_host *, aacher_log_level, const char *, const char *) {};
-  h.get_extension = [](const aacher_host *, const char *) -> const void * { return nullptr; };
-  return h;
-}
 
 double test_success(aacher_agent *a, aacher::Rng &rng, int episodes) {
   int ok = 0;
@@ -37,13 +28,12 @@ double test_success(aacher_agent *a, aacher::Rng &rng, int episodes) {
 
 // Trains `epochs` epochs of 10 cycles x (2 episodes, 20 updates, target update); returns each epoch's test success
 // (50 episodes).
-std::vector<double> learn(const char *path, const char *id, const std::map<std::string, std::string> &overrides,
+std::vector<double> learn(const char *path, const char *id, const test_support::Overrides &overrides,
                           int epochs) {
-  const aacher_host host = make_host();
-  plugin_loader::Library lib(path, &host);
-  plugin_loader::Settings settings(lib.descriptor(id), overrides);
-  char err[512] = "";
-  auto *a = static_cast<aacher_agent *>(lib.factory->create(lib.factory, &host, id, &settings.view, err, sizeof err));
+  const test_support::Library lib(path, test_support::null_host());
+  const test_support::Settings settings(lib.descriptor(id), overrides);
+  std::string err;
+  auto *a = static_cast<aacher_agent *>(test_support::create(lib, id, settings, &err));
   if (!a) {
     ADD_FAILURE() << err;
     return {};
@@ -99,7 +89,7 @@ void expect_learned(const std::vector<double> &curve) {
   EXPECT_GE(low, 0.8) << "lowest test success over the last 5 epochs";
 }
 
-const std::map<std::string, std::string> kSmall = {
+const test_support::Overrides kSmall = {
     {"hidden", "64"}, {"layers", "2"}, {"batch_size", "128"}, {"buffer_size", "100000"}, {"polyak", "0.95"}};
 
 }  // namespace
@@ -121,6 +111,6 @@ TEST(Learning, DdpgHerReachesTheGoal) { expect_learned(learn(AGENT_DDPG_HER_PATH
 
 TEST(Learning, AacherA3C3ReachesTheGoal) {
   auto settings = kSmall;
-  settings["ensemble"] = "A3C3";
+  settings.insert_or_assign("ensemble", "A3C3");
   expect_learned(learn(AGENT_AACHER_PATH, "aacher", settings, kEpochs));
 }

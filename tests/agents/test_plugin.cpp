@@ -2,11 +2,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <string>
 #include <vector>
 
-#include "plugin_loader.hpp"
+#include "plugin_support.hpp"
 #include "point_task.hpp"
 
 namespace {
@@ -57,13 +58,11 @@ const aacher_param *find_param(const aacher_descriptor *d, const char *key) {
   return nullptr;
 }
 
-aacher_agent *create(const plugin_loader::Library &lib, const FakeHost &host, const char *id,
-                     const std::map<std::string, std::string> &overrides, std::string *error = nullptr) {
-  plugin_loader::Settings s(lib.descriptor(id), overrides);
-  char err[512] = "";
-  auto *a = static_cast<aacher_agent *>(lib.factory->create(lib.factory, &host.host, id, &s.view, err, sizeof err));
-  if (error) *error = err;
-  return a;
+// An agent of `id` created with the host `lib` was loaded with.
+aacher_agent *create(const test_support::Library &lib, const char *id,
+                     const test_support::Overrides &overrides, std::string *error = nullptr) {
+  const test_support::Settings s(lib.descriptor(id), overrides);
+  return static_cast<aacher_agent *>(test_support::create(lib, id, s, error));
 }
 
 struct PointSetup {
@@ -105,7 +104,7 @@ void store(aacher_agent *a, const std::vector<point_task::Episode> &eps) {
 
 TEST(Plugin, DescriptorsAndSchemas) {
   FakeHost host;
-  plugin_loader::Library ddpg(AGENT_DDPG_HER_PATH, &host.host), aacher(AGENT_AACHER_PATH, &host.host);
+  test_support::Library ddpg(AGENT_DDPG_HER_PATH, &host.host), aacher(AGENT_AACHER_PATH, &host.host);
   EXPECT_EQ(ddpg.entry->abi.major, uint32_t(AACHER_ABI_MAJOR));
   ASSERT_EQ(ddpg.factory->count(ddpg.factory), 1u);
   ASSERT_EQ(aacher.factory->count(aacher.factory), 1u);
@@ -129,25 +128,25 @@ TEST(Plugin, DescriptorsAndSchemas) {
 
 TEST(Plugin, EnsembleShorthandIsValidated) {
   FakeHost host;
-  plugin_loader::Library lib(AGENT_AACHER_PATH, &host.host);
+  test_support::Library lib(AGENT_AACHER_PATH, &host.host);
   for (const char *bad : {"A0C3", "B3C3", "A3", "A3C", "A65C1", "A3C2x", "a3c3"}) {
     std::string error;
-    aacher_agent *a = create(lib, host, "aacher", {{"ensemble", bad}}, &error);
+    aacher_agent *a = create(lib, "aacher", {{"ensemble", bad}}, &error);
     EXPECT_EQ(a, nullptr) << bad;
     EXPECT_NE(error.find("setting 'ensemble' = '" + std::string(bad) + "'"), std::string::npos) << error;
     if (a) a->destroy(a);
   }
   // A valid shorthand wins over actors/critics: a checkpoint of A3C2 loads into actors=3 critics=2 only.
   PointSetup su;
-  aacher_agent *a = create(lib, host, "aacher", {{"ensemble", "A3C2"}, {"actors", "5"}, {"hidden", "8"}, {"layers", "1"}});
+  aacher_agent *a = create(lib, "aacher", {{"ensemble", "A3C2"}, {"actors", "5"}, {"hidden", "8"}, {"layers", "1"}});
   ASSERT_NE(a, nullptr);
   ASSERT_EQ(a->setup(a, &su.s), AACHER_OK) << a->last_error(a);
   const std::string path = (std::filesystem::temp_directory_path() / "aacher_agents_plugin_a3c2.ckpt").string();
   ASSERT_EQ(a->save(a, path.c_str(), 0), AACHER_OK) << a->last_error(a);
-  aacher_agent *b = create(lib, host, "aacher", {{"actors", "3"}, {"critics", "2"}, {"hidden", "8"}, {"layers", "1"}});
+  aacher_agent *b = create(lib, "aacher", {{"actors", "3"}, {"critics", "2"}, {"hidden", "8"}, {"layers", "1"}});
   ASSERT_EQ(b->setup(b, &su.s), AACHER_OK);
   EXPECT_EQ(b->load(b, path.c_str()), AACHER_OK) << b->last_error(b);
-  aacher_agent *c = create(lib, host, "aacher", {{"actors", "3"}, {"critics", "3"}, {"hidden", "8"}, {"layers", "1"}});
+  aacher_agent *c = create(lib, "aacher", {{"actors", "3"}, {"critics", "3"}, {"hidden", "8"}, {"layers", "1"}});
   ASSERT_EQ(c->setup(c, &su.s), AACHER_OK);
   EXPECT_EQ(c->load(c, path.c_str()), AACHER_INVALID_ARGUMENT);
   EXPECT_NE(std::string(c->last_error(c)).find("ensemble size A3C2, this agent is A3C3"), std::string::npos)
@@ -158,8 +157,8 @@ TEST(Plugin, EnsembleShorthandIsValidated) {
 
 TEST(Plugin, TableCallsAndErrors) {
   FakeHost host;
-  plugin_loader::Library ddpg(AGENT_DDPG_HER_PATH, &host.host), lib(AGENT_AACHER_PATH, &host.host);
-  aacher_agent *a = create(ddpg, host, "ddpg_her", {{"hidden", "16"}, {"layers", "2"}, {"batch_size", "32"}});
+  test_support::Library ddpg(AGENT_DDPG_HER_PATH, &host.host), lib(AGENT_AACHER_PATH, &host.host);
+  aacher_agent *a = create(ddpg, "ddpg_her", {{"hidden", "16"}, {"layers", "2"}, {"batch_size", "32"}});
   ASSERT_NE(a, nullptr);
   float obs[2] = {0, 0}, goal[2] = {0.1f, 0.1f}, act[2], q;
   EXPECT_NE(a->act(a, 1, obs, goal, 0, act, &q), AACHER_OK);  // before setup
@@ -192,7 +191,7 @@ TEST(Plugin, TableCallsAndErrors) {
   // A ddpg_her checkpoint is refused by an aacher agent, naming the agent.
   const std::string path = (std::filesystem::temp_directory_path() / "aacher_agents_plugin_ddpg.ckpt").string();
   ASSERT_EQ(a->save(a, path.c_str(), AACHER_SAVE_REPLAY), AACHER_OK) << a->last_error(a);
-  aacher_agent *b = create(lib, host, "aacher", {{"actors", "1"}, {"critics", "1"}, {"hidden", "16"}, {"layers", "2"}, {"batch_size", "32"}});
+  aacher_agent *b = create(lib, "aacher", {{"actors", "1"}, {"critics", "1"}, {"hidden", "16"}, {"layers", "2"}, {"batch_size", "32"}});
   ASSERT_EQ(b->setup(b, &su.s), AACHER_OK);
   EXPECT_EQ(b->load(b, path.c_str()), AACHER_INVALID_ARGUMENT);
   EXPECT_NE(std::string(b->last_error(b)).find("written by agent 'ddpg_her'"), std::string::npos) << b->last_error(b);
@@ -209,10 +208,10 @@ TEST(Plugin, PolicySnapshotActsWithTheFrozenPolicy) {
   FakeHost host;
   for (const char *id : {"ddpg_her", "aacher"}) {
     SCOPED_TRACE(id);
-    plugin_loader::Library lib(std::string(id) == "aacher" ? AGENT_AACHER_PATH : AGENT_DDPG_HER_PATH, &host.host);
-    std::map<std::string, std::string> set = {{"hidden", "16"}, {"layers", "2"}, {"batch_size", "32"}};
-    if (std::string(id) == "aacher") set["ensemble"] = "A2C2";
-    aacher_agent *a = create(lib, host, id, set), *twin = create(lib, host, id, set);
+    test_support::Library lib(std::string(id) == "aacher" ? AGENT_AACHER_PATH : AGENT_DDPG_HER_PATH, &host.host);
+    test_support::Overrides set = {{"hidden", "16"}, {"layers", "2"}, {"batch_size", "32"}};
+    if (std::string(id) == "aacher") set.insert_or_assign("ensemble", "A2C2");
+    aacher_agent *a = create(lib, id, set), *twin = create(lib, id, set);
     PointSetup su;
     ASSERT_EQ(a->setup(a, &su.s), AACHER_OK) << a->last_error(a);
     ASSERT_EQ(twin->setup(twin, &su.s), AACHER_OK);
@@ -239,8 +238,8 @@ TEST(Plugin, UsesTheHostCollectiveWhenPresent) {
   FakeHost host;
   TwoIdenticalWorkers workers;
   host.collective = &workers.table;
-  plugin_loader::Library lib(AGENT_AACHER_PATH, &host.host);
-  aacher_agent *a = create(lib, host, "aacher", {{"ensemble", "A2C2"}, {"hidden", "8"}, {"layers", "1"}, {"batch_size", "16"}});
+  test_support::Library lib(AGENT_AACHER_PATH, &host.host);
+  aacher_agent *a = create(lib, "aacher", {{"ensemble", "A2C2"}, {"hidden", "8"}, {"layers", "1"}, {"batch_size", "16"}});
   ASSERT_NE(a, nullptr);
   PointSetup su;
   ASSERT_EQ(a->setup(a, &su.s), AACHER_OK) << a->last_error(a);
@@ -260,7 +259,7 @@ TEST(Plugin, UsesTheHostCollectiveWhenPresent) {
 // bootstrap, y = -1 + gamma Q', and Q runs off towards -1/(1-gamma) = -50.
 TEST(Plugin, TerminalEpisodesStopTheBootstrap) {
   FakeHost host;
-  plugin_loader::Library lib(AGENT_DDPG_HER_PATH, &host.host);
+  test_support::Library lib(AGENT_DDPG_HER_PATH, &host.host);
   aacher::Rng rng(9);
   std::vector<point_task::Episode> eps(16);
   for (auto &e : eps) {
@@ -275,7 +274,7 @@ TEST(Plugin, TerminalEpisodesStopTheBootstrap) {
   for (const auto &e : eps) views.push_back(e.view());
   const std::vector<int32_t> terminated(eps.size(), 1);
   auto mean_q = [&](bool with_flags) {
-    aacher_agent *a = create(lib, host, "ddpg_her",
+    aacher_agent *a = create(lib, "ddpg_her",
                              {{"hidden", "32"}, {"layers", "2"}, {"batch_size", "64"}, {"replay_k", "0"},
                               {"polyak", "0"}, {"critic_lr", "0.01"}, {"threads", "1"}});
     EXPECT_NE(a, nullptr);

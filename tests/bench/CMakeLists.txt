@@ -12,13 +12,14 @@ if(TARGET bench_update)  # (and the core's private kernel header, for the peak a
   target_include_directories(bench_update PRIVATE ${PROJECT_SOURCE_DIR}/agents/core/src)
 endif()
 if(TARGET bench_aubo_steps)  # Loads the plugin as a host does.
-  target_link_libraries(bench_aubo_steps PRIVATE aacher_sdk ${CMAKE_DL_LIBS})
+  target_link_libraries(bench_aubo_steps PRIVATE aacher_test_support)
   target_compile_definitions(bench_aubo_steps PRIVATE AUBO_PLUGIN="$<TARGET_FILE:simbody_aubo>")
   add_dependencies(bench_aubo_steps simbody_aubo)
 endif()
 if(TARGET bench_fetch_steps)  # Loads bullet_fetch.so as a host does.
   if(TARGET bullet_fetch)
-    target_link_libraries(bench_fetch_steps PRIVATE aacher_sdk ${CMAKE_DL_LIBS})
+    target_link_libraries(bench_fetch_steps PRIVATE aacher_test_support)
+    target_include_directories(bench_fetch_steps PRIVATE ${PROJECT_SOURCE_DIR}/tests/environments/bullet_fetch)
     target_compile_definitions(bench_fetch_steps PRIVATE BULLET_FETCH_PLUGIN="$<TARGET_FILE:bullet_fetch>")
     add_dependencies(bench_fetch_steps bullet_fetch)
     if(TARGET plugin_mujoco_fetch)  # and Gymnasium-Robotics' own models in MuJoCo, for the same steps there

@@ -7,7 +7,7 @@
 #include <cstdlib>
 #include <random>
 
-#include "../environments/bullet_fetch/fetch_plugin.hpp"
+#include "fetch_env.hpp"
 
 namespace {
 

@@ -3,9 +3,7 @@ if(NOT TARGET bullet_fetch OR NOT TARGET simbody_aubo)
   return()
 endif()
 add_executable(test_render test_render.cpp)
-target_include_directories(test_render PRIVATE ${PROJECT_SOURCE_DIR}/tests/agents   # plugin_loader.hpp
-                                               ${PROJECT_SOURCE_DIR}/tests/support)  # run_command.hpp
-target_link_libraries(test_render PRIVATE aacher::robots aacher_sdk GTest::gmock GTest::gtest_main ${CMAKE_DL_LIBS})
+target_link_libraries(test_render PRIVATE aacher::robots aacher_test_support GTest::gmock GTest::gtest_main)
 target_compile_definitions(test_render PRIVATE
   RENDER_FETCH_PLUGIN="$<TARGET_FILE:bullet_fetch>"
   RENDER_AUBO_PLUGIN="$<TARGET_FILE:simbody_aubo>"

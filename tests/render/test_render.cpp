@@ -14,7 +14,7 @@
 
 #include "aacher/render.h"
 #include "aacher/robots/render.hpp"
-#include "plugin_loader.hpp"
+#include "plugin_support.hpp"
 #include "run_command.hpp"
 
 using ::testing::HasSubstr;
@@ -98,28 +98,17 @@ TEST(Raster, FloorBehindTheCameraIsClippedAndShadowsFallOnIt) {
 // ---------------------------------------------------------------------------------------------------------
 // The plugins' render extension.
 
-inline void no_log(const aacher_host *, aacher_log_level, const char *, const char *) {}
-inline const void *no_ext(const aacher_host *, const char *) { return nullptr; }
-const aacher_host kHost{{AACHER_ABI_MAJOR, AACHER_ABI_MINOR, AACHER_ABI_PATCH}, "render-tests", nullptr, no_log, no_ext};
-
-const plugin_loader::Library &library(const std::string &path) {
-  static std::map<std::string, std::unique_ptr<plugin_loader::Library>> libs;
-  auto &lib = libs[path];
-  if (!lib) lib = std::make_unique<plugin_loader::Library>(path, &kHost);
-  return *lib;
-}
-
 // One env instance with its buffers.
 class Env {
  public:
-  Env(const std::string &plugin, const std::string &id, const std::map<std::string, std::string> &settings = {}) {
-    const plugin_loader::Library &lib = library(plugin);
+  Env(const std::string &plugin, const std::string &id, const test_support::Overrides &settings = {}) {
+    const test_support::Library &lib = test_support::library(plugin);
     const aacher_descriptor *d = lib.descriptor(id);
     if (!d) throw std::runtime_error("no descriptor " + id);
-    settings_ = std::make_unique<plugin_loader::Settings>(d, settings);
-    char err[512] = "";
-    env_ = static_cast<aacher_env *>(lib.factory->create(lib.factory, &kHost, id.c_str(), &settings_->view, err, sizeof err));
-    if (!env_) throw std::runtime_error(std::string("create ") + id + ": " + err);
+    const test_support::Settings resolved(d, settings);
+    std::string err;
+    env_ = static_cast<aacher_env *>(test_support::create(lib, id, resolved, &err));
+    if (!env_) throw std::runtime_error("create " + id + ": " + err);
     const aacher_env_spec *sp = env_->spec(env_);
     for (uint32_t k = 0; k < sp->observation_count; ++k) {
       int64_t n = 1;
@@ -155,7 +144,6 @@ class Env {
   std::string error() const { return env_->last_error(env_); }
 
  private:
-  std::unique_ptr<plugin_loader::Settings> settings_;
   aacher_env *env_ = nullptr;
   std::vector<std::vector<float>> bufs_;
   std::vector<float *> ptrs_;

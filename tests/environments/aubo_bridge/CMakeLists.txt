@@ -4,7 +4,7 @@ if(TARGET aubo_bridge AND TARGET aubo_emulator)
   add_executable(test_bridge test_bridge.cpp ${PROJECT_SOURCE_DIR}/environments/aubo_bridge/rpc.cpp
                              ${PROJECT_SOURCE_DIR}/environments/aubo_bridge/controller.cpp)
   target_include_directories(test_bridge PRIVATE ${PROJECT_SOURCE_DIR}/environments/aubo_bridge)
-  target_link_libraries(test_bridge PRIVATE aacher_sdk aubo_capsules nlohmann_json::nlohmann_json GTest::gtest_main
+  target_link_libraries(test_bridge PRIVATE aacher_test_support aubo_capsules nlohmann_json::nlohmann_json GTest::gtest_main
                                             Threads::Threads ${CMAKE_DL_LIBS})
   # SLACK_SCALE: the sanitizers slow every call, so the timing bounds' slack is three times as large there.
   # BRIDGE_TEST_SANITIZED: their runtime provides operator new, which one test replaces otherwise.

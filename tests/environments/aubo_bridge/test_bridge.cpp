@@ -31,6 +31,7 @@
 
 #include "capsules.hpp"
 #include "controller.hpp"
+#include "plugin_support.hpp"
 #include "rpc.hpp"
 
 namespace {
@@ -155,32 +156,9 @@ std::string lock_file(int port) {
   return dir + "/aacher-aubo-127.0.0.1-" + std::to_string(port) + ".lock";
 }
 
-struct Plugin {
-  void *handle = nullptr;
-  const aacher_entry *entry = nullptr;
-  const aacher_factory *factory = nullptr;
-  Plugin() {
-    handle = dlopen(BRIDGE_PLUGIN, RTLD_NOW | RTLD_LOCAL);
-    if (!handle) return;
-    entry = static_cast<const aacher_entry *>(dlsym(handle, AACHER_ENTRY_SYMBOL));
-    if (!entry || !entry->init(nullptr)) return;
-    factory = entry->get_factory(AACHER_FACTORY_ID);
-  }
-};
+const test_support::Library &plugin() { return test_support::library(BRIDGE_PLUGIN); }
 
-Plugin &plugin() {
-  static Plugin p;
-  return p;
-}
-
-// Settings as a host resolves them: every schema key, defaults unless overridden.
-struct Overrides {
-  std::map<std::string, int64_t> i;
-  std::map<std::string, double> f;
-  std::map<std::string, bool> b;
-  std::map<std::string, std::vector<double>> l;
-  std::map<std::string, std::string> s = {};  // an initialiser, so the four-list ones need not name it
-};
+using test_support::Overrides;
 
 struct Env {
   aacher_env *env = nullptr;
@@ -190,37 +168,19 @@ struct Env {
   aacher_step_result r{};
   std::string info;
 
+  // Settings as a host resolves them, with `port` and the overrides.
   Env(const std::string &id, int port, Overrides o = {}) {
-    const aacher_factory *f = plugin().factory;
-    const aacher_descriptor *d = nullptr;
-    for (uint32_t k = 0; f && k < f->count(f); ++k)
-      if (id == f->get_descriptor(f, k)->id) d = f->get_descriptor(f, k);
+    const aacher_descriptor *d = plugin().descriptor(id);
     if (!d) {
       error = "no descriptor " + id;
       return;
     }
-    o.i["port"] = port;
+    o.insert_or_assign("port", port);
     // A step's requests get 1 s, not the control period, unless a test sets it: these tests share a loaded
     // machine, where five round trips can take longer than 0.1 s. The budget's own test sets it.
-    if (!o.f.count("step_budget_s")) o.f["step_budget_s"] = 1.0;
-    std::vector<aacher_setting> items;
-    for (uint32_t k = 0; k < d->param_count; ++k) {
-      aacher_setting it{d->params[k].key, d->params[k].default_value};
-      const std::string key = it.key;
-      if (o.i.count(key)) it.value.i = o.i[key];
-      if (o.f.count(key)) it.value.f = o.f[key];
-      if (o.b.count(key)) it.value.b = o.b[key];
-      if (o.s.count(key)) it.value.s = o.s[key].c_str();
-      if (o.l.count(key)) {
-        it.value.list = o.l[key].data();
-        it.value.list_len = static_cast<uint32_t>(o.l[key].size());
-      }
-      items.push_back(it);
-    }
-    aacher_settings settings{static_cast<uint32_t>(items.size()), items.data()};
-    char err[512] = "";
-    env = static_cast<aacher_env *>(f->create(f, nullptr, id.c_str(), &settings, err, sizeof err));
-    error = err;
+    o.emplace("step_budget_s", 1.0);
+    const test_support::Settings settings(d, o);
+    env = static_cast<aacher_env *>(test_support::create(plugin(), id, settings, &error));
   }
   ~Env() {
     if (env) env->destroy(env);
@@ -315,7 +275,7 @@ TEST_P(BridgeFault, StopsReportsTheReasonAndRecoversAtTheNextReset) {
   ASSERT_GT(emu.port, 0);
   // The deadline is slack-scaled: under the sanitizers even a 2 MiB line can take longer than 0.2 s to arrive.
   const double deadline = slack(0.2);
-  Env e("AuboReach", emu.port, {{}, {{"request_timeout_s", deadline}}, {}, {}});
+  Env e("AuboReach", emu.port, {{"request_timeout_s", deadline}});
   ASSERT_TRUE(e.env) << e.error;
   ASSERT_EQ(e.reset(3), AACHER_OK) << e.error;
   const std::array<float, 4> a = {0.5f, -0.5f, 0.5f, -0.5f};
@@ -374,7 +334,7 @@ TEST(Bridge, AStalledStateStreamStopsTheArmAndRecoversAtTheNextReset) {
   Emulator emu({"--state-port", "0"});
   ASSERT_GT(emu.port, 0);
   ASSERT_GT(emu.state_port, 0);
-  Env e("AuboReach", emu.port, {{{"state_port", emu.state_port}}, {{"watchdog_s", 0.15}, {"connect_timeout_s", 0.5}}, {}, {}});
+  Env e("AuboReach", emu.port, {{"state_port", emu.state_port}, {"watchdog_s", 0.15}, {"connect_timeout_s", 0.5}});
   ASSERT_TRUE(e.env) << e.error;
   ASSERT_EQ(e.reset(3), AACHER_OK) << e.error;
   const std::array<float, 4> a = {0.5f, -0.5f, 0.5f, -0.5f};
@@ -430,7 +390,7 @@ TEST(Bridge, QueueFullOnceIsRetriedWithinTheDeadline) {
 
 TEST(Bridge, AStepFasterThanTheVelocityLimitIsRefusedBeforeSending) {
   Emulator emu;
-  Env e("AuboReach", emu.port, {{}, {{"speed_fraction", 0.3}}, {}, {}});
+  Env e("AuboReach", emu.port, {{"speed_fraction", 0.3}});
   ASSERT_TRUE(e.env) << e.error;
   ASSERT_EQ(e.reset(), AACHER_OK) << e.error;
   const size_t before = emu.count("servo");
@@ -446,7 +406,7 @@ TEST(Bridge, AStepFasterThanTheVelocityLimitIsRefusedBeforeSending) {
 TEST(Bridge, TargetsAreClippedToTheConfiguredLimits) {
   Emulator emu;
   const std::vector<double> upper = {0.3, 1.7, 1.7, 1.7};
-  Env e("AuboReach", emu.port, {{}, {}, {}, {{"upper", upper}}});
+  Env e("AuboReach", emu.port, {{"upper", upper}});
   ASSERT_TRUE(e.env) << e.error;
   ASSERT_EQ(e.reset(), AACHER_OK) << e.error;
   for (int t = 0; t < 12; ++t) {
@@ -465,7 +425,7 @@ TEST(Bridge, TargetsAreClippedToTheConfiguredLimits) {
 
 TEST(Bridge, DryRunReadsStateButSendsNoMotion) {
   Emulator emu;
-  Env e("AuboReach", emu.port, {{}, {}, {{"dry_run", true}}, {}});
+  Env e("AuboReach", emu.port, {{"dry_run", true}});
   ASSERT_TRUE(e.env) << e.error;
   ASSERT_EQ(e.reset(), AACHER_OK) << e.error;
   for (int t = 0; t < 5; ++t) ASSERT_EQ(e.step({1.7f, 1.7f, 1.7f, 1.7f}), AACHER_OK) << e.error;
@@ -487,7 +447,7 @@ TEST(Bridge, NoControllerGivesAClearErrorWithinTheConnectTimeout) {
   ASSERT_EQ(bind(fd, reinterpret_cast<sockaddr *>(&a), sizeof a), 0);
   getsockname(fd, reinterpret_cast<sockaddr *>(&a), &len);
   close(fd);
-  Env e("AuboReach", ntohs(a.sin_port), {{}, {{"connect_timeout_s", 0.5}}, {}, {}});
+  Env e("AuboReach", ntohs(a.sin_port), {{"connect_timeout_s", 0.5}});
   ASSERT_TRUE(e.env) << e.error;
   const auto t0 = Clock::now();
   EXPECT_EQ(e.reset(), AACHER_IO_ERROR);
@@ -514,7 +474,7 @@ TEST(Bridge, APeerThatNeverEndsALineIsCutOff) {
     _exit(0);
   }
   close(lfd);
-  Env e("AuboReach", ntohs(a.sin_port), {{}, {{"request_timeout_s", 2.0}}, {}, {}});
+  Env e("AuboReach", ntohs(a.sin_port), {{"request_timeout_s", 2.0}});
   ASSERT_TRUE(e.env) << e.error;
   const auto t0 = Clock::now();
   EXPECT_EQ(e.reset(), AACHER_IO_ERROR);
@@ -527,7 +487,7 @@ TEST(Bridge, APeerThatNeverEndsALineIsCutOff) {
 // The host steps episodes_per_cycle instances at once; only one may drive the arm.
 TEST(Bridge, OnlyOneInstanceDrivesAnArmAtATime) {
   Emulator emu;
-  Overrides short_episodes{{{"max_steps", 2}}, {}, {}, {}};
+  Overrides short_episodes{{"max_steps", 2}};
   Env a("AuboReach", emu.port, short_episodes), b("AuboReach", emu.port, short_episodes);
   ASSERT_TRUE(a.env && b.env) << a.error << b.error;
   ASSERT_EQ(a.reset(), AACHER_OK) << a.error;
@@ -541,10 +501,10 @@ TEST(Bridge, OnlyOneInstanceDrivesAnArmAtATime) {
 }
 
 TEST(Bridge, BadSettingsAreRefusedWithTheField) {
-  Env e("AuboReach", 1, {{}, {}, {}, {{"lower", {0.5, -1.7, -1.7, -1.7}}, {"upper", {0.2, 1.7, 1.7, 1.7}}}});
+  Env e("AuboReach", 1, {{"lower", {0.5, -1.7, -1.7, -1.7}}, {"upper", {0.2, 1.7, 1.7, 1.7}}});
   EXPECT_FALSE(e.env);
   EXPECT_NE(e.error.find("'lower'/'upper'"), std::string::npos) << e.error;
-  Env d("AuboReach", 1, {{}, {}, {}, {{"driven_joints", {0, 1, 1, 3}}}});
+  Env d("AuboReach", 1, {{"driven_joints", {0, 1, 1, 3}}});
   EXPECT_FALSE(d.env);
   EXPECT_NE(d.error.find("driven_joints"), std::string::npos) << d.error;
 }
@@ -563,7 +523,7 @@ std::array<double, 6> arm_of(const std::vector<float> &q4) { return {q4[0], q4[1
 // the bridge reports and no start it moves the arm to is in collision, nor any point of the move's path.
 TEST(Bridge, RandomGoalsAndStartsAreCollisionFree) {
   Emulator emu({"--collisions", "off"});  // the check is the test's, not the emulator's protective stop
-  Overrides o{{{"max_steps", 1}}, {}, {}, {}, {{"start", "random"}}};
+  Overrides o{{"max_steps", 1}, {"start", "random"}};
   Env e("AuboReach", emu.port, o);
   ASSERT_TRUE(e.env) << e.error;
   for (uint64_t seed = 1; seed <= 25; ++seed) {
@@ -591,7 +551,7 @@ TEST(Bridge, RandomGoalsAndStartsAreCollisionFree) {
 // A fixed goal inside the floor is refused at reset, before anything moves.
 TEST(Bridge, ACollidingFixedGoalIsRefusedBeforeMotion) {
   Emulator emu;
-  Env e("AuboReachFixed", emu.port, {{}, {}, {}, {{"goal", {0, 1.6, -1.6, 0}}}});
+  Env e("AuboReachFixed", emu.port, {{"goal", {0, 1.6, -1.6, 0}}});
   ASSERT_TRUE(e.env) << e.error;
   EXPECT_EQ(e.reset(), AACHER_INVALID_ARGUMENT);
   EXPECT_NE(e.error.find("setting 'goal' puts the arm in collision: "), std::string::npos) << e.error;
@@ -624,7 +584,7 @@ TEST(Bridge, ASetPointInCollisionEndsTheEpisodeBeforeItIsSent) {
 // of the measured joints, so the following error stays bounded; the episode goes on.
 TEST(Bridge, TheSetPointStaysWithinMaxLeadOfABlockedArm) {
   Emulator emu;
-  Env e("AuboReach", emu.port, {{}, {{"max_lead_rad", 0.15}}, {}, {}});
+  Env e("AuboReach", emu.port, {{"max_lead_rad", 0.15}});
   ASSERT_TRUE(e.env) << e.error;
   ASSERT_EQ(e.reset(), AACHER_OK) << e.error;
   const std::vector<float> start = e.obs;
@@ -645,7 +605,7 @@ TEST(Bridge, TheSetPointStaysWithinMaxLeadOfABlockedArm) {
 // stopped before the link is closed: moveJoint may still be running.
 TEST(Bridge, AResetThatFailsDuringTheMoveStopsTheArm) {
   Emulator emu;
-  Env e("AuboReach", emu.port, {{}, {{"move_timeout_s", 0.3}}, {}, {}, {{"start", "random"}}});
+  Env e("AuboReach", emu.port, {{"move_timeout_s", 0.3}, {"start", "random"}});
   ASSERT_TRUE(e.env) << e.error;
   emu.inject("freeze_arm");
   EXPECT_EQ(e.reset(), AACHER_IO_ERROR);
@@ -660,7 +620,7 @@ TEST(Bridge, AResetThatFailsDuringTheMoveStopsTheArm) {
 // to move_timeout_s 30) at once: the arm is stopped, the reset fails, and every later call fails with nothing sent.
 TEST(Bridge, AnInterruptEndsAResetWaitingForTheArm) {
   Emulator emu;
-  Env e("AuboReach", emu.port, {{}, {{"move_timeout_s", 30.0}}, {}, {}, {{"start", "random"}}});
+  Env e("AuboReach", emu.port, {{"move_timeout_s", 30.0}, {"start", "random"}});
   ASSERT_TRUE(e.env) << e.error;
   emu.inject("freeze_arm");
   auto reset = std::async(std::launch::async, [&e] { return e.reset(); });
@@ -685,7 +645,7 @@ TEST(Bridge, AnInterruptEndsAResetWaitingForTheArm) {
 TEST(Bridge, AnInterruptEndsAStepWaitingForTheController) {
   Emulator emu;
   Env e("AuboReach", emu.port,
-        {{}, {{"request_timeout_s", 5.0}, {"step_budget_s", 10.0}, {"stop_timeout_s", 0.3}}, {}, {}});
+        {{"request_timeout_s", 5.0}, {"step_budget_s", 10.0}, {"stop_timeout_s", 0.3}});
   ASSERT_TRUE(e.env) << e.error;
   ASSERT_EQ(e.reset(), AACHER_OK) << e.error;
   ASSERT_EQ(e.step({0.5f, 0, 0, 0}), AACHER_OK) << e.error;
@@ -726,7 +686,7 @@ TEST(Bridge, TheCallAfterAnInterruptStopsTheArmAndFails) {
 // the step takes the failed request's deadline plus the stop's, and both stops (old link, fresh link) arrive.
 TEST(Bridge, TheStopKeepsItsDeadlineOnASilentController) {
   Emulator emu;
-  Env e("AuboReach", emu.port, {{}, {{"request_timeout_s", 0.2}, {"stop_timeout_s", 0.3}}, {}, {}});
+  Env e("AuboReach", emu.port, {{"request_timeout_s", 0.2}, {"stop_timeout_s", 0.3}});
   ASSERT_TRUE(e.env) << e.error;
   ASSERT_EQ(e.reset(), AACHER_OK) << e.error;
   emu.inject("stop_answering");
@@ -799,7 +759,7 @@ TEST(Bridge, UsesTheRobotNameTheControllerReports) {
 
 // The state stream this bridge reads is the emulator's, not AUBO's RTDE: port 0 (30010) is refused, not guessed.
 TEST(Bridge, TheRtdePortIsRefusedForTheStateStream) {
-  Env e("AuboReach", 1, {{{"state_port", 0}}, {}, {}, {}});
+  Env e("AuboReach", 1, {{"state_port", 0}});
   EXPECT_FALSE(e.env);
   EXPECT_NE(e.error.find("'state_port' 0"), std::string::npos) << e.error;
 }
@@ -852,7 +812,7 @@ double seconds_until_stopped_after_kill(Emulator &emu, const Overrides &o, const
 TEST(Bridge, AKilledHostIsStoppedByTheControllersServoTimeout) {
   Emulator emu({"--servo-timeout-periods", "5"});
   ASSERT_GT(emu.port, 0);
-  const Overrides o{{{"max_steps", 1000}}, {{"controller_watchdog_s", 0.0}}, {}, {}};  // no watchdog
+  const Overrides o{{"max_steps", 1000}, {"controller_watchdog_s", 0.0}};  // no watchdog
   const double took = seconds_until_stopped_after_kill(emu, o, "timeout");
   std::printf("[ killed   ] the servo timeout stopped the arm %.3f s after the kill\n", took);
   ASSERT_GE(took, 0) << "no servo timeout logged";
@@ -867,7 +827,7 @@ TEST(Bridge, AKilledHostIsStoppedByTheControllersServoTimeout) {
 TEST(Bridge, AKilledHostIsStoppedByTheControllersWatchdog) {
   Emulator emu;
   ASSERT_GT(emu.port, 0);
-  const Overrides o{{{"max_steps", 1000}}, {{"controller_watchdog_s", 0.5}}, {}, {}};
+  const Overrides o{{"max_steps", 1000}, {"controller_watchdog_s", 0.5}};
   const double took = seconds_until_stopped_after_kill(emu, o, "watchdog");
   std::printf("[ killed   ] the watchdog stopped the arm %.3f s after the kill\n", took);
   ASSERT_GE(took, 0) << "no watchdog logged";
@@ -882,7 +842,7 @@ TEST(Bridge, AKilledHostIsStoppedByTheControllersWatchdog) {
 // stopped the arm in the meantime, and the step says why instead of sending a set-point.
 TEST(Bridge, AStepAfterTheWatchdogFiredEndsTheEpisode) {
   Emulator emu;
-  Env e("AuboReach", emu.port, {{}, {{"controller_watchdog_s", 0.3}}, {}, {}});
+  Env e("AuboReach", emu.port, {{"controller_watchdog_s", 0.3}});
   ASSERT_TRUE(e.env) << e.error;
   ASSERT_EQ(e.reset(), AACHER_OK) << e.error;
   ASSERT_EQ(e.step({0.5f, 0, 0, 0}), AACHER_OK) << e.error;
@@ -900,7 +860,7 @@ TEST(Bridge, AStepAfterTheWatchdogFiredEndsTheEpisode) {
 TEST(Bridge, ANormalEpisodeEndLeavesServoMode) {
   Emulator emu;
   {
-    Env e("AuboReach", emu.port, {{{"max_steps", 3}}, {{"controller_watchdog_s", 0.3}}, {}, {}});
+    Env e("AuboReach", emu.port, {{"max_steps", 3}, {"controller_watchdog_s", 0.3}});
     ASSERT_TRUE(e.env) << e.error;
     ASSERT_EQ(e.reset(), AACHER_OK) << e.error;
     EXPECT_TRUE(emu.status()["servo_mode"].get<bool>());
@@ -947,7 +907,7 @@ TEST(Bridge, DeadlinesHoldAgainstAControllerThatKeepsTalking) {
       EXPECT_FALSE(why.empty());  // never confirmed
     }
     Emulator emu;
-    Env e("AuboReach", emu.port, {{}, {{"stop_timeout_s", 0.2}}, {}, {}});
+    Env e("AuboReach", emu.port, {{"stop_timeout_s", 0.2}});
     ASSERT_TRUE(e.env) << e.error;
     ASSERT_EQ(e.reset(), AACHER_OK) << e.error;
     emu.inject("chatter", chatter);
@@ -978,7 +938,7 @@ TEST(Bridge, ASecondProcessCannotDriveTheArm) {
   const pid_t pid = fork();
   if (pid == 0) {
     close(ready[0]);
-    Env e("AuboReach", emu.port, {{{"max_steps", 2}}, {}, {}, {}});
+    Env e("AuboReach", emu.port, {{"max_steps", 2}});
     if (!e.env || e.reset() != AACHER_OK) _exit(2);
     // The claim lasts as long as the env, not only the episode: a driver between episodes keeps the arm.
     while (!e.r.truncated)
@@ -1012,7 +972,7 @@ TEST(Bridge, ASecondProcessCannotDriveTheArm) {
 TEST(Bridge, TheSetPointsAccelerationIsBounded) {
   Emulator emu;
   {
-    Env e("AuboReach", emu.port, {{}, {{"max_acceleration", 5.0}, {"max_lead_rad", 0.15}}, {}, {}});
+    Env e("AuboReach", emu.port, {{"max_acceleration", 5.0}, {"max_lead_rad", 0.15}});
     ASSERT_TRUE(e.env) << e.error;
     ASSERT_EQ(e.reset(), AACHER_OK) << e.error;
     const auto steps = [&](int n, std::array<float, 4> a, bool alternate) {
@@ -1045,7 +1005,7 @@ TEST(Bridge, TheSetPointsAccelerationIsBounded) {
       }
   }
   // A bound above the controller's own limit (RobotConfig.getJointMaxAccelerations) is refused at reset.
-  Env high("AuboReach", emu.port, {{}, {{"max_acceleration", 40.0}}, {}, {}});
+  Env high("AuboReach", emu.port, {{"max_acceleration", 40.0}});
   ASSERT_TRUE(high.env) << high.error;
   EXPECT_EQ(high.reset(), AACHER_INVALID_ARGUMENT);
   EXPECT_NE(high.error.find("setting 'max_acceleration' 40 is above the controller's limit 31.1 rad/s^2 of joint 1"),
@@ -1056,7 +1016,7 @@ TEST(Bridge, TheSetPointsAccelerationIsBounded) {
 // A link the controller dropped between episodes is reconnected once at the next reset: the episode runs.
 TEST(Bridge, ALinkDroppedBetweenEpisodesIsReconnectedAtReset) {
   Emulator emu;
-  Env e("AuboReach", emu.port, {{{"max_steps", 2}}, {}, {}, {}});
+  Env e("AuboReach", emu.port, {{"max_steps", 2}});
   ASSERT_TRUE(e.env) << e.error;
   ASSERT_EQ(e.reset(), AACHER_OK) << e.error;
   while (!e.r.truncated) ASSERT_EQ(e.step({0.5f, 0, 0, 0}), AACHER_OK) << e.error;
@@ -1107,7 +1067,7 @@ TEST(Bridge, ARefusedStopIsRetried) {
 // requests: 150 ms of a 100 ms period) ends the episode with that reason, and the arm is stopped.
 TEST(Bridge, AStepWhoseRequestsOverrunTheControlPeriodEndsTheEpisode) {
   Emulator emu;
-  Env e("AuboReach", emu.port, {{}, {{"step_budget_s", 0.0}}, {}, {}});  // 0: the control period
+  Env e("AuboReach", emu.port, {{"step_budget_s", 0.0}});  // 0: the control period
   ASSERT_TRUE(e.env) << e.error;
   ASSERT_EQ(e.reset(), AACHER_OK) << e.error;
   ASSERT_EQ(e.step({0.5f, 0, 0, 0}), AACHER_OK) << e.error;
@@ -1123,22 +1083,22 @@ TEST(Bridge, AStepWhoseRequestsOverrunTheControlPeriodEndsTheEpisode) {
 // Joint limits come from the robot description (robots/aubo_i5/aubo_i5.urdf: +-3.04 rad), and a fixed goal must
 // lie inside [lower, upper]: a setting outside is refused when the env is made, naming it, the value and the limit.
 TEST(Bridge, JointLimitsComeFromTheRobotDescription) {
-  Env upper("AuboReach", 1, {{}, {}, {}, {{"upper", {3.05, 1.7, 1.7, 1.7}}}});
+  Env upper("AuboReach", 1, {{"upper", {3.05, 1.7, 1.7, 1.7}}});
   EXPECT_FALSE(upper.env);
   EXPECT_NE(
       upper.error.find("setting 'upper': 3.05 for joint 0 (shoulder_joint) is outside its URDF limits [-3.04, 3.04]"),
       std::string::npos)
       << upper.error;
-  Env lower("AuboReachFixed", 1, {{}, {}, {}, {{"lower", {-1.7, -1.7, -3.045, -1.7}}}});
+  Env lower("AuboReachFixed", 1, {{"lower", {-1.7, -1.7, -3.045, -1.7}}});
   EXPECT_FALSE(lower.env);
   EXPECT_NE(lower.error.find("setting 'lower': -3.045 for joint 2 (foreArm_joint)"), std::string::npos) << lower.error;
-  Env held("AuboReach", 1, {{}, {}, {}, {{"driven_joints", {0, 1, 2, 4}}, {"upper", {1.7, 1.7, 1.7, 3.05}}}});
+  Env held("AuboReach", 1, {{"driven_joints", {0, 1, 2, 4}}, {"upper", {1.7, 1.7, 1.7, 3.05}}});
   EXPECT_FALSE(held.env);
   EXPECT_NE(held.error.find("for joint 3 (wrist2_joint)"), std::string::npos) << held.error;
-  Env goal("AuboReachFixed", 1, {{}, {}, {}, {{"goal", {0, 0, 2.0, 0}}}});
+  Env goal("AuboReachFixed", 1, {{"goal", {0, 0, 2.0, 0}}});
   EXPECT_FALSE(goal.env);
   EXPECT_NE(goal.error.find("setting 'goal': 2 is outside [lower, upper] of joint 2"), std::string::npos) << goal.error;
-  Env ok("AuboReach", 1, {{}, {}, {}, {{"lower", {-3.04, -3.04, -3.04, -3.04}}, {"upper", {3.04, 3.04, 3.04, 3.04}}}});
+  Env ok("AuboReach", 1, {{"lower", {-3.04, -3.04, -3.04, -3.04}}, {"upper", {3.04, 3.04, 3.04, 3.04}}});
   EXPECT_TRUE(ok.env) << ok.error;
 }
 

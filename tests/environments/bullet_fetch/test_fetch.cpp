@@ -1,5 +1,5 @@
 // bullet_fetch: shapes, sampling ranges, rewards, determinism, scripted policies that solve each task, and a
-// random policy that rarely does. The plugin is loaded with dlopen + its entry symbol.
+// random policy that rarely does. The plugin is loaded with dlopen + its entry symbol (tests/support).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -10,7 +10,7 @@
 #include <thread>
 #include <utility>
 
-#include "fetch_plugin.hpp"
+#include "fetch_env.hpp"
 
 using fetch_test::Env;
 using fetch_test::towards;
@@ -152,10 +152,12 @@ struct SlidePolicy {
 }  // namespace
 
 TEST(Plugin, ListsFourTasksWithSettings) {
-  const aacher_factory &f = fetch_test::factory();
+  const test_support::Library &lib = test_support::library(BULLET_FETCH_PLUGIN);
+  ASSERT_NE(lib.factory, nullptr);
+  const aacher_factory &f = *lib.factory;
   ASSERT_EQ(f.count(&f), 4u);
   for (const char *id : kTasks) {
-    const aacher_descriptor *d = fetch_test::descriptor(id);
+    const aacher_descriptor *d = lib.descriptor(id);
     ASSERT_NE(d, nullptr) << id;
     EXPECT_STREQ(d->kind, AACHER_KIND_ENV);
     EXPECT_STREQ(d->interface_id, AACHER_ENV_INTERFACE);

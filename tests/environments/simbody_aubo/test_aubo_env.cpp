@@ -13,43 +13,15 @@
 #include <thread>
 #include <vector>
 
+#include "plugin_support.hpp"
+
 namespace {
 
-struct Plugin {
-  void *handle = nullptr;
-  const aacher_entry *entry = nullptr;
-  const aacher_factory *factory = nullptr;
-  Plugin() {
-    handle = dlopen(AUBO_PLUGIN, RTLD_NOW | RTLD_LOCAL);
-    if (!handle) return;
-    entry = static_cast<const aacher_entry *>(dlsym(handle, AACHER_ENTRY_SYMBOL));
-    if (!entry || !entry->init(nullptr)) return;
-    factory = entry->get_factory(AACHER_FACTORY_ID);
-  }
-  ~Plugin() {
-    if (entry && factory) entry->deinit();
-    if (handle) dlclose(handle);
-  }
-};
+using test_support::Overrides;
 
-Plugin &plugin() {
-  static Plugin p;
-  return p;
-}
+const test_support::Library &plugin() { return test_support::library(AUBO_PLUGIN); }
 
-const aacher_descriptor *descriptor(const std::string &id) {
-  const aacher_factory *f = plugin().factory;
-  for (uint32_t i = 0; f && i < f->count(f); ++i)
-    if (id == f->get_descriptor(f, i)->id) return f->get_descriptor(f, i);
-  return nullptr;
-}
-
-// Resolved settings as a host would pass them: every schema key in order, defaults unless overridden.
-struct Overrides {
-  std::map<std::string, bool> b;
-  std::map<std::string, double> f;
-  std::map<std::string, std::string> s;
-};
+const aacher_descriptor *descriptor(const std::string &id) { return plugin().descriptor(id); }
 
 struct Env {
   aacher_env *env = nullptr;
@@ -62,20 +34,8 @@ struct Env {
       error = "no descriptor " + id;
       return;
     }
-    std::vector<aacher_setting> items;
-    for (uint32_t k = 0; k < d->param_count; ++k) {
-      aacher_setting it{d->params[k].key, d->params[k].default_value};
-      const std::string key = it.key;
-      if (o.b.count(key)) it.value.b = o.b.at(key);
-      if (o.f.count(key)) it.value.f = o.f.at(key);
-      if (o.s.count(key)) it.value.s = o.s.at(key).c_str();
-      items.push_back(it);
-    }
-    aacher_settings settings{static_cast<uint32_t>(items.size()), items.data()};
-    char err[512] = "";
-    const aacher_factory *f = plugin().factory;
-    env = static_cast<aacher_env *>(f->create(f, nullptr, id.c_str(), &settings, err, sizeof err));
-    error = err;
+    const test_support::Settings settings(d, o);
+    env = static_cast<aacher_env *>(test_support::create(plugin(), id, settings, &error));
     if (!env) return;
     obs.resize(8);
     ag.resize(4);
@@ -163,9 +123,7 @@ TEST(Env, Shapes) {
 
 TEST(Env, EpisodeIs50StepsTruncatedRewardMatchesComputeReward) {
   for (const char *type : {"dense", "sparse"}) {
-    Overrides o;
-    o.s["reward_type"] = type;
-    o.b["collisions"] = false;
+    const Overrides o{{"reward_type", type}, {"collisions", false}};
     Env e("AuboReach", o);
     ASSERT_NE(e.env, nullptr) << e.error;
     const auto *g = static_cast<const aacher_goal_env *>(e.env->get_extension(e.env, AACHER_GOAL_ENV_EXTENSION));
@@ -313,8 +271,7 @@ TEST(Env, FloorCollisionTruncatesWithReason) {
   EXPECT_NE(info.find("with floor"), std::string::npos) << info;
   EXPECT_EQ(r.terminated, 0);
   // With collisions off the same actions run the full 50 steps (through the floor).
-  Overrides o;
-  o.b["collisions"] = false;
+  const Overrides o{{"collisions", false}};
   Env free_env("AuboReach", o);
   free_env.reset(8);
   r = {};
@@ -324,9 +281,7 @@ TEST(Env, FloorCollisionTruncatesWithReason) {
 }
 
 TEST(Env, GravityWithServosOff) {
-  Overrides o;
-  o.b["servo"] = false;
-  o.b["collisions"] = false;
+  const Overrides o{{"servo", false}, {"collisions", false}};
   Env e("AuboReachFixed", o);
   ASSERT_NE(e.env, nullptr) << e.error;
   e.reset(2);
@@ -338,8 +293,7 @@ TEST(Env, GravityWithServosOff) {
 }
 
 TEST(Env, KinematicModeIsTheAuthorsEnv) {
-  Overrides o;
-  o.b["physics"] = false;
+  const Overrides o{{"physics", false}};
   Env e("AuboReachFixed", o);
   ASSERT_NE(e.env, nullptr) << e.error;
   e.reset(4);
@@ -357,8 +311,7 @@ TEST(Env, KinematicModeIsTheAuthorsEnv) {
 }
 
 TEST(Env, BadSettingsGiveClearErrors) {
-  Overrides o;
-  o.s["urdf"] = "/nonexistent/aubo.urdf";
+  const Overrides o{{"urdf", "/nonexistent/aubo.urdf"}};
   Env e("AuboReach", o);
   EXPECT_EQ(e.env, nullptr);
   EXPECT_NE(e.error.find("/nonexistent/aubo.urdf"), std::string::npos) << e.error;

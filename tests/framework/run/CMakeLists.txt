@@ -8,7 +8,7 @@ aacher_add_plugin(exp_test_plugins test_plugins.cpp)
 set_target_properties(exp_test_plugins PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/plugins)
 
 add_executable(test_experiment test_experiment.cpp test_rollout_edges.cpp)
-target_link_libraries(test_experiment PRIVATE aacher_host GTest::gtest GTest::gtest_main)
+target_link_libraries(test_experiment PRIVATE aacher_host aacher_test_support GTest::gtest GTest::gtest_main)
 add_dependencies(test_experiment exp_test_plugins)
 set(_exp_defs
   EXP_TEST_PLUGIN="$<TARGET_FILE:exp_test_plugins>"

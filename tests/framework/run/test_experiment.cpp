@@ -30,6 +30,7 @@
 #include "run/experiment.hpp"
 #include "run/progress.hpp"
 #include "run/rollout.hpp"
+#include "plugin_support.hpp"
 
 extern char **environ;
 
@@ -39,81 +40,30 @@ using namespace aacher::host;
 namespace {
 
 // ---------------------------------------------------------------------------------------------------------
-// The test plugins, loaded with plain dlopen.
+// The test plugins, loaded with dlopen (tests/support), with a host that logs as `aacher` does.
 
-struct Plugins {
-  aacher_host host{};
-  const aacher_factory *factory = nullptr;
+const aacher_host *logging_host() {
+  static const aacher_host h{{AACHER_ABI_MAJOR, AACHER_ABI_MINOR, AACHER_ABI_PATCH}, "test_experiment", nullptr,
+                             plugin_log, [](const aacher_host *, const char *) -> const void * { return nullptr; }};
+  return &h;
+}
 
-  static Plugins &get() {
-    static Plugins p;
-    return p;
-  }
-  const aacher_descriptor *desc(const std::string &id) const {
-    for (uint32_t i = 0; i < factory->count(factory); ++i)
-      if (id == factory->get_descriptor(factory, i)->id) return factory->get_descriptor(factory, i);
-    return nullptr;
-  }
-
- private:
-  Plugins() {
-    host.abi = {AACHER_ABI_MAJOR, AACHER_ABI_MINOR, AACHER_ABI_PATCH};
-    host.name = "test_experiment";
-    host.log = plugin_log;
-    host.get_extension = [](const aacher_host *, const char *) -> const void * { return nullptr; };
-    void *h = dlopen(EXP_TEST_PLUGIN, RTLD_NOW | RTLD_LOCAL);
-    if (!h) throw std::runtime_error(std::string("dlopen: ") + dlerror());
-    const auto *entry = static_cast<const aacher_entry *>(dlsym(h, AACHER_ENTRY_SYMBOL));
-    if (!entry || !entry->init(&host)) throw std::runtime_error("test plugin entry/init failed");
-    factory = entry->get_factory(AACHER_FACTORY_ID);
-  }
-};
+const test_support::Library &plugins() {
+  static const test_support::Library lib(EXP_TEST_PLUGIN, logging_host());
+  return lib;
+}
 
 // Resolved settings from a schema's defaults plus overrides (numbers, bools as 0/1; strings apart).
-class SettingsFor {
- public:
-  SettingsFor(const aacher_param *params, uint32_t n, const std::map<std::string, double> &set,
-              const std::map<std::string, std::string> &strings = {})
-      : strings_(strings) {
-    for (uint32_t k = 0; k < n; ++k) {
-      aacher_setting s{params[k].key, params[k].default_value};
-      auto it = set.find(params[k].key);
-      if (it != set.end()) {
-        if (s.value.type == AACHER_PARAM_BOOL) s.value.b = it->second != 0;
-        if (s.value.type == AACHER_PARAM_INT) s.value.i = static_cast<int64_t>(it->second);
-        if (s.value.type == AACHER_PARAM_FLOAT) s.value.f = it->second;
-      }
-      auto st = strings_.find(params[k].key);
-      if (st != strings_.end() && s.value.type == AACHER_PARAM_STRING) s.value.s = st->second.c_str();
-      items_.push_back(s);
-    }
-    for (const auto &key : [&] {
-           std::vector<std::string> keys;
-           for (const auto &[k, v] : set) keys.push_back(k);
-           for (const auto &[k, v] : strings_) keys.push_back(k);
-           return keys;
-         }()) {
-      bool known = false;
-      for (const auto &s : items_) known = known || key == s.key;
-      if (!known) throw std::runtime_error("test sets unknown key " + key);
-    }
-    view_ = {static_cast<uint32_t>(items_.size()), items_.data()};
-  }
-  const aacher_settings *view() const { return &view_; }
-
- private:
-  std::map<std::string, std::string> strings_;  // owns the string values items_ point at
-  std::vector<aacher_setting> items_;
-  aacher_settings view_{};
-};
+test_support::Overrides overrides(const std::map<std::string, double> &set,
+                                  const std::map<std::string, std::string> &strings = {}) {
+  test_support::Overrides o(strings.begin(), strings.end());
+  for (const auto &[key, value] : set) o.emplace(key, value);
+  return o;
+}
 
 template <class T>
-T *create(const std::string &id, const SettingsFor &s, std::string &error) {
-  Plugins &p = Plugins::get();
-  char buf[512] = {};
-  void *made = p.factory->create(p.factory, &p.host, id.c_str(), s.view(), buf, sizeof buf);
-  if (!made) error = buf;
-  return static_cast<T *>(made);
+T *create(const std::string &id, const test_support::Settings &s, std::string &error) {
+  return static_cast<T *>(test_support::create(plugins(), id, s, &error));
 }
 
 std::string work_dir(const std::string &name) {
@@ -146,22 +96,21 @@ struct Experiment {
 
   template <class F>
   int with_inputs(F f) {
-    Plugins &p = Plugins::get();
     const std::string eid = make_env_id.empty() ? env_id : make_env_id;
     const std::string aid = make_agent_id.empty() ? agent_id : make_agent_id;
-    const aacher_descriptor *ed = p.desc(eid), *ad = p.desc(aid);
-    const SettingsFor es(ed->params, ed->param_count, env_set), as(ad->params, ad->param_count, agent_set);
-    const SettingsFor hs(ed->params, ed->param_count, hw_set);
-    const SettingsFor ts(train_params().data(), static_cast<uint32_t>(train_params().size()), train_set,
-                         train_strings);
+    const aacher_descriptor *ed = plugins().descriptor(eid), *ad = plugins().descriptor(aid);
+    const test_support::Settings es(ed, overrides(env_set)), as(ad, overrides(agent_set));
+    const test_support::Settings hs(ed, overrides(hw_set));
+    const test_support::Settings ts(train_params().data(), static_cast<uint32_t>(train_params().size()),
+                                    overrides(train_set, train_strings));
     ExperimentInputs in;
     in.run_dir = run_dir;
     in.resolved_yaml = yaml;
     in.seed = seed;
-    in.train = ts.view();
+    in.train = &ts.view;
     in.env_id = env_id;
     in.agent_id = agent_id;
-    in.host = &p.host;
+    in.host = plugins().host;
     in.make_env = [&](std::string &error) { return create<aacher_env>(eid, es, error); };
     in.make_agent = [&](std::string &error) { return create<aacher_agent>(aid, as, error); };
     if (hardware) {
@@ -243,8 +192,7 @@ struct AgentPtr {
 
 std::unique_ptr<EnvBatch> make_batch(const std::string &id, uint32_t n, unsigned threads,
                                      const std::map<std::string, double> &set = {}) {
-  const aacher_descriptor *d = Plugins::get().desc(id);
-  const SettingsFor s(d->params, d->param_count, set);
+  const test_support::Settings s(plugins().descriptor(id), overrides(set));
   std::vector<aacher_env *> envs;
   for (uint32_t i = 0; i < n; ++i) {
     std::string error;
@@ -429,8 +377,7 @@ TEST(Rollout, OneOrThreeThreadsGiveIdenticalEpisodes) {
     auto batch = make_batch("ExpPoint", 5, threads, {{"step_delay_us", 50}});
     AgentPtr agent;
     std::string error;
-    const aacher_descriptor *linear = Plugins::get().desc("ExpLinear");
-    agent.a = create<aacher_agent>("ExpLinear", SettingsFor(linear->params, linear->param_count, {}), error);
+    agent.a = create<aacher_agent>("ExpLinear", test_support::Settings(plugins().descriptor("ExpLinear")), error);
     ASSERT_TRUE(agent.a) << error;
     setup_agent(agent.a, batch->layout(), 11);
     std::vector<uint64_t> seeds = {1, 2, 3, 4, 5};

@@ -1,5 +1,4 @@
 // The plain-C example plugin, loaded as the host would load it (dlopen + entry symbol).
-#include <dlfcn.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -8,44 +7,30 @@
 #include <string>
 #include <vector>
 
-#include "aacher/aacher.h"
+#include "plugin_support.hpp"
 
 namespace {
 
-// Resolved settings from the descriptor's defaults, with optional overrides, as the host builds them.
-struct Settings {
-  std::vector<aacher_setting> items;
-  aacher_settings view{};
-  explicit Settings(const aacher_descriptor *d) {
-    for (uint32_t i = 0; i < d->param_count; ++i) items.push_back({d->params[i].key, d->params[i].default_value});
-    view = {static_cast<uint32_t>(items.size()), items.data()};
-  }
-  aacher_value &operator[](const char *key) {
-    for (auto &it : items)
-      if (std::strcmp(it.key, key) == 0) return it.value;
-    throw std::runtime_error(key);
-  }
-};
+using test_support::Settings;
+
+// The library is initialised without a host (NULL), as a tool loads it.
+const test_support::Library &library() {
+  static const test_support::Library lib(AACHER_POINTMASS_SO, nullptr);
+  return lib;
+}
 
 struct PointMass : ::testing::Test {
-  void *lib = nullptr;
   const aacher_factory *factory = nullptr;
   const aacher_descriptor *desc = nullptr;
   void SetUp() override {
-    lib = dlopen(AACHER_POINTMASS_SO, RTLD_NOW | RTLD_LOCAL);
-    ASSERT_NE(lib, nullptr) << dlerror();
-    auto *entry = static_cast<const aacher_entry *>(dlsym(lib, AACHER_ENTRY_SYMBOL));
-    ASSERT_NE(entry, nullptr);
-    ASSERT_EQ(entry->abi.major, static_cast<uint32_t>(AACHER_ABI_MAJOR));
-    ASSERT_EQ(entry->init(nullptr), 1);
-    factory = entry->get_factory(AACHER_FACTORY_ID);
+    factory = library().factory;
     ASSERT_NE(factory, nullptr);
     ASSERT_EQ(factory->count(factory), 1u);
     desc = factory->get_descriptor(factory, 0);
   }
   aacher_env *create(Settings &s) {
-    char err[256] = "";
-    auto *env = static_cast<aacher_env *>(factory->create(factory, nullptr, "PointMass", &s.view, err, sizeof err));
+    std::string err;
+    auto *env = static_cast<aacher_env *>(test_support::create(library(), "PointMass", s, &err));
     EXPECT_NE(env, nullptr) << err;
     return env;
   }
