@@ -7,7 +7,7 @@
 #include <cstdlib>
 #include <random>
 
-#include "../fetch/fetch_plugin.hpp"
+#include "fetch_env.hpp"
 
 namespace {
 
