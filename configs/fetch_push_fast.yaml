@@ -1,8 +1,7 @@
 # FetchPush (Bullet, bullet_fetch.so) solved in minutes on two cores: DDPG+HER at baselines' single-worker
-# schedule with networks of 3 x 128 (not the paper's 3 x 256), bf16 products and the overlapped schedule (the
-# next cycle's episodes on the second core while the first trains). On the 2-vCPU Zen 5 VM of docs/results.md,
-# "Time to solve", it reached 0.9 test success after 1m17s-3m41s on 3 of 3 seeds (an idle epoch: 1.7 s).
-# bf16 needs avx512_bf16: elsewhere run it with --set agent.matmul=fp32 (the same learning rule, a slower update).
+# schedule with networks of 3 x 128 (not the paper's 3 x 256) and the overlapped schedule (the next cycle's
+# episodes on the second core while the first trains). On the 2-vCPU Zen 5 VM of docs/results.md, "Time to
+# solve", it reached 0.9 test success after 2m32s-3m03s of wall time on 3 of 3 seeds (an epoch: about 2.3 s).
 seed: 1
 run_dir: runs/fetch_push_fast
 env:
@@ -14,7 +13,6 @@ agent:
   hidden: 128
   layernorm: false
   polyak: 0.95
-  matmul: bf16
 train:
   epochs: 100
   cycles: 50
