@@ -101,26 +101,9 @@ TEST(Raster, FloorBehindTheCameraIsClippedAndShadowsFallOnIt) {
 // One env instance with its buffers.
 class Env {
  public:
-  Env(const std::string &plugin, const std::string &id, const test_support::Overrides &settings = {}) {
-    const test_support::Library &lib = test_support::library(plugin);
-    const aacher_descriptor *d = lib.descriptor(id);
-    if (!d) throw std::runtime_error("no descriptor " + id);
-    const test_support::Settings resolved(d, settings);
-    std::string err;
-    env_ = static_cast<aacher_env *>(test_support::create(lib, id, resolved, &err));
-    if (!env_) throw std::runtime_error("create " + id + ": " + err);
-    const aacher_env_spec *sp = env_->spec(env_);
-    for (uint32_t k = 0; k < sp->observation_count; ++k) {
-      int64_t n = 1;
-      for (uint32_t r = 0; r < sp->observations[k].rank; ++r) n *= sp->observations[k].shape[r];
-      bufs_.emplace_back(size_t(n));
-    }
-    for (auto &b : bufs_) ptrs_.push_back(b.data());
-    action_.assign(size_t(sp->action.shape[0]), 0.0f);
-  }
-  ~Env() { env_->destroy(env_); }
-  Env(const Env &) = delete;
-  Env &operator=(const Env &) = delete;
+  Env(const std::string &plugin, const std::string &id, const test_support::Overrides &settings = {})
+      : instance_(test_support::library(plugin), id, settings),
+        action_(size_t(env_->spec(env_)->action.shape[0]), 0.0f) {}
 
   const aacher_render *render_table() const {
     return static_cast<const aacher_render *>(env_->get_extension(env_, AACHER_RENDER_EXTENSION));
@@ -144,9 +127,9 @@ class Env {
   std::string error() const { return env_->last_error(env_); }
 
  private:
-  aacher_env *env_ = nullptr;
-  std::vector<std::vector<float>> bufs_;
-  std::vector<float *> ptrs_;
+  test_support::EnvInstance instance_;
+  aacher_env *const env_ = instance_.env;
+  const std::vector<float *> &ptrs_ = instance_.pointers;
   std::vector<float> action_;
 };
 

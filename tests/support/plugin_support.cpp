@@ -146,4 +146,24 @@ void *create(const Library &lib, const std::string &id, const Settings &settings
   return made;
 }
 
+EnvInstance::EnvInstance(const Library &lib, const std::string &id, const Overrides &overrides) {
+  const aacher_descriptor *d = lib.descriptor(id);
+  if (!d) throw std::runtime_error(lib.path + " has no descriptor " + id);
+  const Settings settings(d, overrides);
+  std::string error;
+  env = static_cast<aacher_env *>(create(lib, id, settings, &error));
+  if (!env) throw std::runtime_error("create " + id + ": " + error);
+  const aacher_env_spec *spec = env->spec(env);
+  for (uint32_t k = 0; k < spec->observation_count; ++k) {
+    int64_t n = 1;
+    for (uint32_t r = 0; r < spec->observations[k].rank; ++r) n *= spec->observations[k].shape[r];
+    buffers.emplace_back(static_cast<size_t>(n));
+  }
+  for (auto &b : buffers) pointers.push_back(b.data());
+}
+
+EnvInstance::~EnvInstance() {
+  if (env) env->destroy(env);
+}
+
 }  // namespace test_support

@@ -79,6 +79,20 @@ struct Settings {
 // fails, with the plugin's message in *error when given.
 void *create(const Library &lib, const std::string &id, const Settings &settings, std::string *error = nullptr);
 
+// An env instance of `id` from `lib` (the schema's defaults and `overrides`) with one buffer per observation of
+// its spec, as the host gives reset and step; destroyed with this. Throws std::runtime_error naming the id when
+// the library has no such id or create fails.
+struct EnvInstance {
+  aacher_env *env = nullptr;
+  std::vector<std::vector<float>> buffers;
+  std::vector<float *> pointers;  // buffers' data, in spec order
+
+  EnvInstance(const Library &lib, const std::string &id, const Overrides &overrides = {});
+  ~EnvInstance();
+  EnvInstance(const EnvInstance &) = delete;
+  EnvInstance &operator=(const EnvInstance &) = delete;
+};
+
 }  // namespace test_support
 
 #endif

@@ -20,27 +20,8 @@ namespace fetch_test {
 class Env {
  public:
   explicit Env(const std::string &id, const test_support::Overrides &overrides = {},
-               const std::string &plugin = BULLET_FETCH_PLUGIN) {
-    const test_support::Library &lib = test_support::library(plugin);
-    const aacher_descriptor *d = lib.descriptor(id);
-    if (!d) throw std::runtime_error("no descriptor " + id);
-    const test_support::Settings settings(d, overrides);
-    std::string error;
-    env_ = static_cast<aacher_env *>(test_support::create(lib, id, settings, &error));
-    if (!env_) throw std::runtime_error("create " + id + ": " + error);
-    const aacher_env_spec *sp = env_->spec(env_);
-    for (uint32_t k = 0; k < sp->observation_count; ++k) {
-      int64_t n = 1;
-      for (uint32_t r = 0; r < sp->observations[k].rank; ++r) n *= sp->observations[k].shape[r];
-      bufs_.emplace_back(static_cast<size_t>(n));
-    }
-    for (auto &b : bufs_) ptrs_.push_back(b.data());
-  }
-  ~Env() {
-    if (env_) env_->destroy(env_);
-  }
-  Env(const Env &) = delete;
-  Env &operator=(const Env &) = delete;
+               const std::string &plugin = BULLET_FETCH_PLUGIN)
+      : instance_(test_support::library(plugin), id, overrides) {}
 
   aacher_env *raw() const { return env_; }
   const aacher_env_spec &spec() const { return *env_->spec(env_); }
@@ -65,9 +46,10 @@ class Env {
   }
 
  private:
-  aacher_env *env_ = nullptr;
-  std::vector<std::vector<float>> bufs_;
-  std::vector<float *> ptrs_;
+  test_support::EnvInstance instance_;
+  aacher_env *const env_ = instance_.env;
+  const std::vector<std::vector<float>> &bufs_ = instance_.buffers;
+  const std::vector<float *> &ptrs_ = instance_.pointers;
 };
 
 // An action that moves the grip site towards `target` (per-axis gain, clipped to [-1, 1]).
