@@ -1,0 +1,48 @@
+seed: 3
+run_dir: runs/sweeps/equal_cost/fetch_pick_and_place/A10C10-b4/seed_3
+env:
+  id: FetchPickAndPlace
+  reward_type: sparse
+  distance_threshold: 0.05
+  urdf: robots/fetch/fetch.urdf
+  grip_command: relative
+  box_friction: 0.5
+  floor: true
+agent:
+  id: aacher
+  actors: 10
+  critics: 10
+  ensemble: A10C10
+  hidden: 256
+  layers: 3
+  layernorm: false
+  actor_lr: 0.001
+  critic_lr: 0.001
+  polyak: 0.95
+  gamma: 0.98
+  action_l2: 1.0
+  noise_eps: 0.2
+  random_eps: 0.3
+  batch_size: 256
+  buffer_size: 1000000
+  replay_k: 4
+  clip_return: true
+  clip_obs: 200.0
+  norm_eps: 0.01
+  norm_clip: 5.0
+  max_u: 1.0
+  threads: 0
+  matmul: fp32
+  grad_reduce: sum
+train:
+  epochs: 50
+  cycles: 50
+  episodes_per_cycle: 2
+  batches_per_cycle: 4
+  test_episodes: 10
+  rollout_threads: 1
+  agent_threads: 1
+  save_replay: true
+  checkpoint_every: 1
+  sync_check_every: 100
+  schedule: exact
